@@ -1,0 +1,26 @@
+"""The one exception family of rrm_fast.
+
+Every error a user can cause derives from :class:`RRMError` (itself a ``ValueError``), so
+a command-line front end can print the message and exit non-zero instead of showing a
+traceback. Messages name the argument, its value, what is allowed and how to fix it.
+"""
+
+
+class RRMError(ValueError):
+    """Base class of every user-facing error in rrm_fast."""
+
+
+class ParameterError(RRMError):
+    """A model parameter is out of its allowed range or inconsistent with the others."""
+
+
+class ProfileError(RRMError):
+    """A road profile cannot be read, cleaned or used (file, line and problem named)."""
+
+
+class ConfigError(RRMError):
+    """A sweep configuration is invalid (key, value and fix named)."""
+
+
+class RRMWarning(UserWarning):
+    """A result can be computed but may not be converged (e.g. a coarse contact window)."""
