@@ -1,0 +1,17 @@
+"""rrm_fast: the Rolling Resistance Model of Kane, Riahi and Do (Coatings 2021, 11, 538).
+
+A 2-D tire whose tread is a row of Kelvin-Voigt elements rolls over a road profile; see
+MODEL.md-derived docs in the README. ``simulate`` is the entry point of the model;
+``rrm_fast.sweep`` runs grids of it.
+"""
+
+from .errors import ConfigError, ParameterError, ProfileError, RRMError, RRMWarning
+from .params import CAR, PRESETS, WS_CONE, Preset
+from .simulate import simulate
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "simulate", "Preset", "PRESETS", "WS_CONE", "CAR", "RRMError", "ParameterError",
+    "ProfileError", "ConfigError", "RRMWarning", "__version__",
+]

@@ -1,0 +1,105 @@
+"""Step 1 of the RRM: the static apparent contact on a smooth road (MODEL.md, "Step 1").
+
+The undeformed tire section is h0(xi) = R - sqrt(R^2 - xi^2). The static indentation delta0
+solves  l dx K_s sum_k max(0, delta0 - h0(k dx)) = W  over the integers k with |k dx| < R;
+the left side is piecewise linear in delta0, so the root is found exactly. The half window
+k_a is the largest k with h0(k dx) < delta0.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import ParameterError
+
+
+@dataclass(frozen=True)
+class Window:
+    """The contact window of step 2.
+
+    Attributes
+    ----------
+    half_slots : int
+        k_a; the window holds the slots k = -k_a..k_a.
+    delta0 : float
+        Static indentation of step 1 [m]; NaN when the contact length was given.
+    h : numpy.ndarray
+        Tire surface height above its lowest point at each slot, h_k [m].
+    h_slope : numpy.ndarray
+        h'(xi_k) = xi_k / sqrt(R^2 - xi_k^2) for ``circle``, zeros for ``deformed`` [1].
+    """
+
+    half_slots: int
+    delta0: float
+    h: np.ndarray
+    h_slope: np.ndarray
+
+    @property
+    def n_slots(self) -> int:
+        """N_w = 2 k_a + 1."""
+        return 2 * self.half_slots + 1
+
+
+def undeformed_height(xi, radius):
+    """h0(xi) = R - sqrt(R^2 - xi^2) [m], the undeformed tire above its lowest point."""
+    xi = np.asarray(xi, dtype=float)
+    return radius - np.sqrt(radius * radius - xi * xi)
+
+
+def static_indentation(radius, width, load, K_static, dx):
+    """Solve step 1 exactly: return (delta0 [m], k_a).
+
+    Parameters
+    ----------
+    radius, width : float
+        Tire radius R and width l [m].
+    load : float
+        Normal load W [N].
+    K_static : float
+        Stiffness K_s used for the static contact [N m-3].
+    dx : float
+        Profile spacing [m].
+    """
+    k_max = math.ceil(radius / dx) - 1  # largest k with k dx < R
+    while k_max >= 0 and k_max * dx >= radius:
+        k_max -= 1
+    h = undeformed_height(np.arange(k_max + 1) * dx, radius)
+    target = load / (width * dx * K_static)
+    # Active set {|k| <= i}: m_i = 2 i + 1 slots, S_i = sum of their h0, f = m_i d - S_i.
+    m = 2.0 * np.arange(k_max + 1) + 1.0
+    s = 2.0 * np.cumsum(h) - h[0]
+    f_next = m[:-1] * h[1:] - s[:-1]  # f at the next breakpoint with the current set
+    reach = np.nonzero(f_next >= target)[0]
+    if reach.size == 0:
+        raise ParameterError(
+            f"load = {load!r} N flattens the whole tire section (radius = {radius!r} m, "
+            f"width = {width!r} m, K_static = {K_static!r} N m-3): the static contact "
+            "would reach beyond the tire. Lower the load or raise K_static."
+        )
+    i = int(reach[0])
+    delta0 = (target + s[i]) / m[i]
+    half_slots = int(np.count_nonzero(h < delta0)) - 1
+    return float(delta0), half_slots
+
+
+def contact_window(radius, width, load, K_static, dx, geometry="deformed", contact_length=None):
+    """Build the step-2 window: from step 1, or from a given contact length L_c.
+
+    With ``contact_length`` given, k_a = round(L_c / (2 dx)) and delta0 is NaN.
+    """
+    if contact_length is None:
+        delta0, half_slots = static_indentation(radius, width, load, K_static, dx)
+    else:
+        delta0 = math.nan
+        half_slots = int(math.floor(contact_length / (2.0 * dx) + 0.5))
+    xi = np.arange(-half_slots, half_slots + 1) * dx
+    if geometry == "circle":
+        h = undeformed_height(xi, radius)
+        h_slope = xi / np.sqrt(radius * radius - xi * xi)
+    else:
+        h = np.zeros_like(xi)
+        h_slope = np.zeros_like(xi)
+    return Window(half_slots, delta0, h, h_slope)

@@ -1,0 +1,203 @@
+"""Step 2 of the RRM: the numba kernels (private; MODEL.md, "Step 2: rolling").
+
+Section 1 holds the compiled pieces, each testable alone: the Eq. 2 factor table, the
+exact load-balance solve of one step (Eq. 3), and the time loop that steps every tread
+element through contact and relaxation and accumulates Eq. 4. Section 2 is the thin
+Python driver that allocates the output arrays. Inputs are validated by
+:mod:`rrm_fast.simulate` before anything here runs; the kernels trust them.
+
+Kinematics, geometry and grooves are run-time arguments of one compiled time loop:
+- ``rolling`` keeps the state w per road sample (an array of length M indexed by j),
+  ``patch`` per window slot (length N_w indexed by i = k + k_a);
+- the tire shape enters only through the arrays h_k and h'(xi_k);
+- a void road sample has an infinite offset a_k (it never carries load) and resets w.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# ---------------------------------------------------------------------------------------
+# Section 1: numba kernels
+# ---------------------------------------------------------------------------------------
+
+
+@njit(nogil=True, cache=True)
+def _friction_factors(z, dx, mu, phi, locked):
+    """Eq. 2 factor per road sample and mu: phi = (s + mu) / (1 - mu s).
+
+    s_j = (z_{j+1} - z_{j-1}) / (2 dx) is the slope of the pseudo smooth inclined plane.
+    Where 1 - mu s <= 0 the element would be wedge-locked: phi is set to 0 and
+    ``locked[q, j + 1]`` counts it in a running sum (``locked[q, j]`` is the number of
+    locking samples below j), so that a window's lock count costs two reads.
+    """
+    m = z.shape[0]
+    for q in range(mu.shape[0]):
+        locked[q, 0] = 0
+        count = 0
+        for j in range(m):
+            if 0 < j < m - 1:
+                s = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+                den = 1.0 - mu[q] * s
+                if den > 0.0:
+                    phi[q, j] = (s + mu[q]) / den
+                else:
+                    phi[q, j] = 0.0
+                    count += 1
+            else:
+                phi[q, j] = 0.0
+            locked[q, j + 1] = count
+
+
+@njit(nogil=True, cache=True)
+def _solve_load(a, target, d):
+    """Exact root of  sum_i max(0, d - a_i) = target  (Eq. 3 divided by A).
+
+    The left side is convex, piecewise linear and increasing. One Newton step from any d
+    with at least one active element lands at or right of the root; from there Newton
+    decreases monotonically and stops when the active set {a_i < d} no longer changes,
+    at which point d = (target + sum of active a_i) / (their count) exactly. Void slots
+    carry a_i = +inf. ``d`` is the warm start (the previous step's delta).
+    """
+    n = a.shape[0]
+    count = 0
+    total = 0.0
+    for i in range(n):
+        if a[i] < d:
+            count += 1
+            total += a[i]
+    if count == 0:
+        # Every finite element active: that line lies below f, so its root is right of f's.
+        for i in range(n):
+            if a[i] < math.inf:
+                count += 1
+                total += a[i]
+    for _ in range(n + 2):
+        d = (target + total) / count
+        new_count = 0
+        new_total = 0.0
+        for i in range(n):
+            if a[i] < d:
+                new_count += 1
+                new_total += a[i]
+        if new_count == count:
+            break
+        count = new_count
+        total = new_total
+    return d
+
+
+@njit(nogil=True, cache=True)
+def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slots, delta_start,
+          crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
+    """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
+
+    Parameters
+    ----------
+    z : float64[M]  road heights [m]
+    h, h_slope : float64[N_w]  tire height h_k [m] and h'(xi_k) [1] per slot
+    void : float64[M]  0 on rubber road samples, +inf on groove (void) samples
+    phi, locked : Eq. 2 factors and running lock counts from ``_friction_factors``
+    rolling : bool  True: state per road sample; False (``patch``): state per slot
+    beta : float  C / (C + K dt) [1]
+    area : float  A = l dx (K + C / dt) [N m-1]
+    load : float  W [N]
+    half_slots : int  k_a
+    delta_start : float  warm start of the first load-balance solve [m]
+    crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
+        Crr_n(mu) (NaN where locked), delta_n [m], sum F_k [N], crr_moment_n,
+        in-contact / rubber slots, locked element count per mu.
+    """
+    n_slots = 2 * half_slots + 1
+    n_steps = crr_t.shape[0]
+    n_mu = crr_t.shape[1]
+    target = load / area
+    w = np.zeros(z.shape[0] if rolling else n_slots)
+    a = np.empty(n_slots)
+    w_free = np.empty(n_slots)
+    force = np.empty(n_slots)
+    d = delta_start
+    for n in range(n_steps):
+        first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
+        w_off = first if rolling else 0
+        # Element relaxation and offsets: a_k = h_k - z_j + beta w_prev (inf when void).
+        for i in range(n_slots):
+            wf = beta * w[w_off + i]
+            w_free[i] = wf
+            a[i] = h[i] - z[first + i] + wf + void[first + i]
+        d = _solve_load(a, target, d)
+        # Contact forces F_k = A max(0, g_k - w_free), new state w = max(g_k, w_free).
+        total = 0.0
+        moment = 0.0
+        in_contact = 0
+        rubber = 0
+        for i in range(n_slots):
+            u = d - a[i]
+            if u > 0.0:
+                in_contact += 1
+            else:
+                u = 0.0
+            f = area * u
+            force[i] = f
+            total += f
+            moment += f * h_slope[i]
+            if void[first + i] == 0.0:
+                rubber += 1
+                w[w_off + i] = w_free[i] + u
+            else:
+                w[w_off + i] = 0.0
+        delta_t[n] = d
+        load_t[n] = total
+        moment_t[n] = moment / load
+        contact_t[n] = in_contact / rubber
+        # Eq. 2 and 4 for every mu: the forces do not depend on mu.
+        last = first + n_slots
+        for q in range(n_mu):
+            acc = 0.0
+            for i in range(n_slots):
+                acc += force[i] * phi[q, first + i]
+            n_locked = 0
+            if locked[q, last] != locked[q, first]:
+                for i in range(n_slots):
+                    j = first + i
+                    if force[i] > 0.0 and locked[q, j + 1] != locked[q, j]:
+                        n_locked += 1
+            locked_t[n, q] = n_locked
+            crr_t[n, q] = acc / load if n_locked == 0 else math.nan
+
+
+# ---------------------------------------------------------------------------------------
+# Section 2: driver
+# ---------------------------------------------------------------------------------------
+
+
+def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start):
+    """Allocate the per-step outputs and run the compiled time loop.
+
+    Returns a dict of per-step arrays: ``crr`` (N_s, n_mu), ``delta``, ``load``,
+    ``moment``, ``contact`` (N_s,), ``locked`` (N_s, n_mu).
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    mu = np.ascontiguousarray(mu, dtype=np.float64)
+    half_slots = (h.shape[0] - 1) // 2
+    n_steps = z.shape[0] - 2 * half_slots - 2
+    n_mu = mu.shape[0]
+    phi = np.empty((n_mu, z.shape[0]))
+    locked = np.empty((n_mu, z.shape[0] + 1), dtype=np.int64)
+    _friction_factors(z, dx, mu, phi, locked)
+    out = {
+        "crr": np.empty((n_steps, n_mu)),
+        "delta": np.empty(n_steps),
+        "load": np.empty(n_steps),
+        "moment": np.empty(n_steps),
+        "contact": np.empty(n_steps),
+        "locked": np.empty((n_steps, n_mu), dtype=np.int64),
+    }
+    _roll(z, np.ascontiguousarray(h), np.ascontiguousarray(h_slope),
+          np.ascontiguousarray(void), phi, locked, bool(rolling), float(beta), float(area),
+          float(load), int(half_slots), float(delta_start),
+          out["crr"], out["delta"], out["load"], out["moment"], out["contact"], out["locked"])
+    return out

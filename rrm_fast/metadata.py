@@ -1,0 +1,77 @@
+"""Units, long names and flags of every output variable, declared once.
+
+:func:`annotate` copies these declarations onto a Dataset; ``rrm_fast.simulate`` and the
+sweep's NetCDF writer both use it, so a variable reads the same wherever it appears.
+Units are UDUNITS strings.
+"""
+
+from __future__ import annotations
+
+# name: (units, long_name)
+VARIABLES: dict[str, tuple[str, str]] = {
+    "crr": ("1", "rolling resistance coefficient, mean of Crr_n over the averaging steps (Eq. 4)"),
+    "crr_std": ("1", "population standard deviation of Crr_n over the averaging steps"),
+    "locked_steps": ("1", "wedge-locked element-steps in the averaging range (1 - mu s <= 0)"),
+    "status": ("1", "cell status"),
+    "crr_moment": ("1", "rolling resistance of the asymmetric pressure about the axle, sum F h'(xi) / W"),
+    "contact_fraction": ("1", "mean fraction of rubber slots in contact"),
+    "delta_mean": ("m", "mean vertical position of the tire, delta"),
+    "crr_t": ("1", "rolling resistance coefficient at each step, Crr_n (NaN where wedge-locked)"),
+    "delta_t": ("m", "vertical position of the tire at each step, delta_n"),
+    "load_t": ("N", "sum of the element normal forces F_k at each step"),
+    "x": ("m", "tire-centre position along the profile, c_n dx"),
+    "mu_loc": ("1", "local friction coefficient mu_loc"),
+    "half_slots": ("1", "half window k_a: slots k = -k_a..k_a"),
+    "n_avg": ("1", "number of averaging steps"),
+    "n_warm": ("1", "number of warm-up steps discarded"),
+    "K": ("N m-3", "rubber stiffness per unit area and unit compression"),
+    "C": ("N s m-3", "rubber viscosity (Kelvin-Voigt dashpot)"),
+    "K_static": ("N m-3", "stiffness used in the static contact of step 1"),
+    "radius": ("m", "tire radius"),
+    "width": ("m", "tire width"),
+    "load": ("N", "normal load"),
+    "speed": ("m s-1", "rolling speed"),
+    "contact_length": ("m", "given apparent contact length"),
+    "groove_pitch": ("m", "tread groove pitch"),
+    "groove_width": ("m", "tread groove width"),
+    "kinematics": ("", "tread kinematics (patch or rolling)"),
+    "geometry": ("", "tire geometry in the window (deformed or circle)"),
+    "profile": ("", "road profile name"),
+    "profile_set": ("", "set of road profiles the profile belongs to"),
+    "mpd": ("m", "mean profile depth (ISO 13473-1)"),
+    "etd": ("m", "estimated texture depth, 0.2 mm + 0.8 MPD"),
+    "rsk": ("1", "profile skewness Rsk"),
+    "rms_slope": ("1", "root-mean-square profile slope"),
+    "dx": ("m", "profile spacing"),
+    "length": ("m", "profile length"),
+    "sha256": ("", "SHA-256 checksum of the cleaned profile heights and spacing"),
+    "z": ("m", "cleaned road profile heights (NaN-padded)"),
+}
+
+# Status flags of a simulation; the sweep adds "failed" for cells that raised.
+STATUS_OK = 0
+STATUS_WEDGE_LOCKED = 1
+STATUS_FAILED = 2
+STATUS_MEANINGS = ("ok", "wedge_locked", "failed")
+
+
+def status_attrs(with_failed: bool = False) -> dict:
+    """CF flag attributes for a ``status`` variable."""
+    meanings = STATUS_MEANINGS if with_failed else STATUS_MEANINGS[:2]
+    return {
+        "flag_values": list(range(len(meanings))),
+        "flag_meanings": " ".join(meanings),
+    }
+
+
+def annotate(ds, with_failed: bool = False):
+    """Set ``units`` and ``long_name`` on every declared variable and coordinate of ``ds``."""
+    for name in list(ds.variables):
+        if name in VARIABLES:
+            units, long_name = VARIABLES[name]
+            if units:
+                ds[name].attrs["units"] = units
+            ds[name].attrs["long_name"] = long_name
+    if "status" in ds:
+        ds["status"].attrs.update(status_attrs(with_failed))
+    return ds

@@ -1,0 +1,81 @@
+"""A slow, plainly written numpy version of step 2, for tests and benchmarks only.
+
+It follows MODEL.md line by line with whole-window numpy operations per step, and solves
+the load balance by a different exact method than the kernel (sorting the offsets and
+locating the linear piece that holds the root), so that agreement between the two checks
+both. Use :func:`rrm_fast.simulate`; this module is not part of the public API.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def solve_load_sorted(a, target):
+    """Exact root d of sum_i max(0, d - a_i) = target by sorting (Eq. 3 divided by A)."""
+    a = np.sort(np.asarray(a, dtype=float))
+    m = np.arange(1, a.size + 1)
+    candidates = (target + np.cumsum(a)) / m
+    upper = np.append(a[1:], np.inf)
+    ok = (candidates > a) & (candidates <= upper)
+    return float(candidates[np.argmax(ok)])
+
+
+def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load, speed):
+    """Step 2 by the equations of MODEL.md; returns the same per-step dict as the kernel.
+
+    Parameters
+    ----------
+    z : array [m]  road heights
+    h, h_slope : arrays over the N_w slots  tire height [m] and h'(xi) [1]
+    rubber : bool array over the road samples  True where the sample meets rubber
+    mu : array  local friction coefficients
+    rolling : bool  state per road sample (True) or per slot (``patch``)
+    K, C, width, load, speed : rubber stiffness [N m-3], viscosity [N s m-3], tire width
+        [m], load [N], speed [m s-1]
+    """
+    z = np.asarray(z, dtype=float)
+    mu = np.asarray(mu, dtype=float)
+    n_w = h.size
+    k_a = (n_w - 1) // 2
+    n_steps = z.size - 2 * k_a - 2
+    dt = dx / speed
+    beta = C / (C + K * dt)
+    area = width * dx * (K + C / dt)
+    w_slot = np.zeros(n_w)
+    w_road = np.zeros(z.size)
+    out = {
+        "crr": np.empty((n_steps, mu.size)),
+        "delta": np.empty(n_steps),
+        "load": np.empty(n_steps),
+        "moment": np.empty(n_steps),
+        "contact": np.empty(n_steps),
+        "locked": np.empty((n_steps, mu.size), dtype=np.int64),
+    }
+    for n in range(n_steps):
+        centre = k_a + 1 + n
+        j = np.arange(centre - k_a, centre + k_a + 1)
+        w_prev = w_road[j] if rolling else w_slot
+        rub = rubber[j]
+        w_free = beta * w_prev
+        a = h - z[j] + w_free
+        delta = solve_load_sorted(a[rub], load / area)
+        g = delta - h + z[j]
+        force = np.where(rub, area * np.maximum(0.0, g - w_free), 0.0)
+        w_new = np.where(rub, np.maximum(g, w_free), 0.0)
+        if rolling:
+            w_road[j] = w_new
+        else:
+            w_slot = w_new
+        s = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+        den = 1.0 - mu[None, :] * s[:, None]
+        tangential = force[:, None] * (s[:, None] + mu[None, :]) / den
+        locked = (force[:, None] > 0.0) & (den <= 0.0)
+        crr = tangential.sum(axis=0) / load
+        out["crr"][n] = np.where(locked.any(axis=0), np.nan, crr)
+        out["locked"][n] = locked.sum(axis=0)
+        out["delta"][n] = delta
+        out["load"][n] = force.sum()
+        out["moment"][n] = (force * h_slope).sum() / load
+        out["contact"][n] = np.count_nonzero(force > 0.0) / np.count_nonzero(rub)
+    return out

@@ -1,0 +1,359 @@
+"""validate -> step 1 -> kernel -> Dataset: the public entry point of the model.
+
+:func:`simulate` checks every argument in Python before any compiled code runs, builds
+the contact window (step 1, :mod:`rrm_fast.contact`), runs the time loop
+(:mod:`rrm_fast.kernel`) and averages the steps as MODEL.md pins it. :func:`compute` does
+the same and returns plain numbers; the sweep uses it, so a sweep cell equals
+``simulate`` on the same inputs exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import metadata
+from .contact import Window, contact_window
+from .errors import ParameterError, ProfileError, RRMWarning
+from .kernel import run_kernel
+
+KINEMATICS = ("patch", "rolling")
+GEOMETRIES = ("deformed", "circle")
+MIN_HALF_SLOTS_WARN = 20
+
+
+@dataclass
+class Result:
+    """One simulation reduced as MODEL.md "Averaging" says; arrays run over mu_loc."""
+
+    mu_loc: np.ndarray
+    crr: np.ndarray
+    crr_std: np.ndarray
+    locked_steps: np.ndarray
+    status: np.ndarray
+    crr_moment: float
+    contact_fraction: float
+    delta_mean: float
+    half_slots: int
+    n_warm: int
+    n_avg: int
+    delta0: float
+    dx: float
+    steps: dict | None = field(default=None, repr=False)
+
+
+@dataclass(frozen=True)
+class Setup:
+    """Validated inputs of one simulation and the derived step-2 quantities."""
+
+    z: np.ndarray
+    dx: float
+    mu: np.ndarray
+    window: Window
+    void: np.ndarray  # 0 on rubber road samples, +inf on voids
+    rolling: bool
+    beta: float
+    area: float
+    load: float
+    n_warm: int
+    params: dict
+
+
+def _number(name, value, unit, *, allow_zero=False, hint=""):
+    """Return ``value`` as a float, or raise ParameterError naming it and the fix."""
+    bound = ">= 0" if allow_zero else "> 0"
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(
+            f"{name} = {value!r} is not a number: {name} must be a finite real {bound} "
+            f"[{unit}]. {hint}".rstrip()
+        )
+    value = float(value)
+    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
+        raise ParameterError(
+            f"{name} = {value!r} {unit} is not allowed: {name} must be finite and {bound}. "
+            f"{hint}".rstrip()
+        )
+    return value
+
+
+def _choice(name, value, allowed):
+    if value not in allowed:
+        raise ParameterError(
+            f"{name} = {value!r} is not one of {', '.join(map(repr, allowed))}. "
+            f"Pass {name}={allowed[0]!r} (the default) or {allowed[1]!r}."
+        )
+    return value
+
+
+def _profile(z):
+    try:
+        z = np.asarray(z, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ProfileError(f"z cannot be read as an array of heights [m]: {exc}") from None
+    if z.ndim != 1:
+        raise ProfileError(
+            f"z has shape {z.shape}: the profile must be a 1-D array of heights [m]."
+        )
+    if z.size < 3:
+        raise ProfileError(
+            f"z has {z.size} samples: a profile needs far more than 3 (see the message for "
+            "the needed length once it has some)."
+        )
+    bad = np.flatnonzero(~np.isfinite(z))
+    if bad.size:
+        raise ProfileError(
+            f"z has {bad.size} non-finite heights (first at index {bad[0]}, value {z[bad[0]]!r}): "
+            "clean the profile first (rrm_fast.profiles.load_profile interpolates dropouts)."
+        )
+    return np.ascontiguousarray(z)
+
+
+def _mu_values(mu_loc):
+    values = np.atleast_1d(np.asarray(mu_loc, dtype=object))
+    if values.ndim != 1 or values.size == 0:
+        raise ParameterError(
+            f"mu_loc = {mu_loc!r}: give a float or a non-empty 1-D sequence of floats >= 0."
+        )
+    return np.array(
+        [_number("mu_loc", v, "(dimensionless)", allow_zero=True, hint="e.g. mu_loc=1e-3.")
+         for v in values], dtype=np.float64,
+    )
+
+
+def prepare(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patch",
+            geometry="deformed", K_static=None, contact_length=None, groove_pitch=None,
+            groove_width=0.0):
+    """Validate every argument, run step 1 and derive the step-2 constants (a :class:`Setup`)."""
+    dx = _number("dx", dx, "m", hint="dx is the profile spacing, e.g. 5e-5 for 0.05 mm.")
+    radius = _number("radius", radius, "m", hint="e.g. radius=0.3 for a car tire.")
+    width = _number("width", width, "m", hint="e.g. width=0.2.")
+    load = _number("load", load, "N", hint="e.g. load=4000.")
+    speed = _number("speed", speed, "m s-1", hint="e.g. speed=22.")
+    K = _number("K", K, "N m-3", hint="The rubber stiffness, e.g. K=3e8.")
+    C = _number("C", C, "N s m-3", allow_zero=True, hint="Use C=0 for an elastic tread.")
+    K_s = K if K_static is None else _number("K_static", K_static, "N m-3",
+                                             hint="Or leave K_static=None to use K.")
+    mu = _mu_values(mu_loc)
+    _choice("kinematics", kinematics, KINEMATICS)
+    _choice("geometry", geometry, GEOMETRIES)
+    z = _profile(z)
+    if contact_length is not None:
+        contact_length = _number("contact_length", contact_length, "m",
+                                 hint="Or leave contact_length=None to compute it (step 1).")
+    window = contact_window(radius, width, load, K_s, dx, geometry, contact_length)
+    k_a = window.half_slots
+    if k_a < 1:
+        raise ParameterError(
+            f"the contact window is {2 * k_a + 1} sample(s) long (k_a = {k_a} at dx = {dx!r} m): "
+            "a contact needs at least 3 samples. Use a finer profile spacing dx"
+            + (" or a longer contact_length." if contact_length is not None
+               else ", a softer K_static or a larger load.")
+        )
+    if k_a * dx >= radius:
+        raise ParameterError(
+            f"contact_length = {contact_length!r} m gives a half window k_a dx = {k_a * dx!r} m "
+            f">= radius = {radius!r} m: the contact cannot reach beyond the tire. "
+            "Give a contact_length below the tire diameter."
+        )
+    if k_a < MIN_HALF_SLOTS_WARN:
+        warnings.warn(
+            f"the contact half window has only k_a = {k_a} slots (dx = {dx!r} m); results "
+            "converge once k_a >= ~80. Use a finer profile spacing for trustworthy numbers.",
+            RRMWarning, stacklevel=3,
+        )
+    void = _tread(z.size, dx, groove_pitch, groove_width, window.n_slots)
+
+    dt = dx / speed
+    beta = C / (C + K * dt)
+    area = width * dx * (K + C / dt)
+    n_warm = window.n_slots + math.ceil(5.0 * C * speed / (K * dx) - 1e-9)
+    n_steps = z.size - 2 * k_a - 2
+    if n_steps - n_warm < window.n_slots:
+        need = 2 * k_a + 2 + n_warm + window.n_slots
+        raise ProfileError(
+            f"the profile has {z.size} samples ({z.size * dx:.6g} m at dx = {dx!r} m) but this "
+            f"tire needs at least {need} ({need * dx:.6g} m): {2 * k_a + 2} for the window "
+            f"(N_w = {window.n_slots}), {n_warm} warm-up steps and {window.n_slots} averaging "
+            "steps. Use a longer profile (or a smaller contact, or less damping C V / K)."
+        )
+    params = dict(radius=radius, width=width, load=load, speed=speed, K=K, C=C,
+                  K_static=K_s, kinematics=kinematics, geometry=geometry,
+                  contact_length=contact_length, groove_pitch=groove_pitch,
+                  groove_width=groove_width)
+    return Setup(z, dx, mu, window, void, kinematics == "rolling", beta, area, load,
+                 n_warm, params)
+
+
+def _tread(n_samples, dx, groove_pitch, groove_width, n_slots):
+    """Void offsets per road sample: sample j meets rubber iff (j mod P) >= G."""
+    void = np.zeros(n_samples)
+    width = _number("groove_width", groove_width, "m", allow_zero=True,
+                    hint="Use groove_width=0 for a tread without grooves.")
+    if groove_pitch is None:
+        if width > 0.0:
+            raise ParameterError(
+                f"groove_width = {width!r} m needs a groove_pitch: give groove_pitch [m] "
+                "(e.g. 4e-3) or set groove_width=0."
+            )
+        return void
+    pitch = _number("groove_pitch", groove_pitch, "m", hint="Or groove_pitch=None for no grooves.")
+    p = math.floor(pitch / dx + 0.5)
+    g = math.floor(width / dx + 0.5)
+    if p < 1:
+        raise ParameterError(
+            f"groove_pitch = {pitch!r} m is below half the profile spacing dx = {dx!r} m: "
+            "give a pitch of at least one sample."
+        )
+    if g >= p:
+        raise ParameterError(
+            f"groove_width = {width!r} m ({g} samples) >= groove_pitch = {pitch!r} m "
+            f"({p} samples) leaves no rubber: make the groove narrower than the pitch."
+        )
+    if g >= n_slots:
+        raise ParameterError(
+            f"groove_width = {width!r} m ({g} samples) is not narrower than the contact "
+            f"window ({n_slots} samples): some steps would have no rubber in contact. "
+            "Make the groove narrower or the contact longer."
+        )
+    void[np.arange(n_samples) % p < g] = np.inf
+    return void
+
+
+def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
+    """MODEL.md "Averaging": drop n_warm steps, average the rest, flag wedge locks."""
+    n0 = setup.n_warm
+    crr_t = steps["crr"][n0:]
+    locked = steps["locked"][n0:].sum(axis=0)
+    wedge = locked > 0
+    with np.errstate(invalid="ignore"):
+        crr = np.where(wedge, np.nan, crr_t.mean(axis=0))
+        crr_std = np.where(wedge, np.nan, crr_t.std(axis=0))
+    status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
+    return Result(
+        mu_loc=setup.mu, crr=crr, crr_std=crr_std, locked_steps=locked.astype(np.int64),
+        status=status, crr_moment=float(steps["moment"][n0:].mean()),
+        contact_fraction=float(steps["contact"][n0:].mean()),
+        delta_mean=float(steps["delta"][n0:].mean()), half_slots=setup.window.half_slots,
+        n_warm=n0, n_avg=int(crr_t.shape[0]), delta0=setup.window.delta0, dx=setup.dx,
+        steps=steps if keep_steps else None,
+    )
+
+
+def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
+    """Run step 2 on a prepared :class:`Setup` (``engine="numpy"`` runs the slow reference)."""
+    w = setup.window
+    if engine == "kernel":
+        start = w.delta0 if math.isfinite(w.delta0) else 0.0
+        steps = run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx,
+                           setup.rolling, setup.beta, setup.area, setup.load, start)
+    elif engine == "numpy":
+        from .reference import roll_reference
+
+        p = setup.params
+        steps = roll_reference(setup.z, setup.dx, h=w.h, h_slope=w.h_slope,
+                               rubber=setup.void == 0.0, mu=setup.mu, rolling=setup.rolling,
+                               K=p["K"], C=p["C"], width=p["width"], load=p["load"],
+                               speed=p["speed"])
+    else:
+        raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
+    return _reduce(setup, steps, keep_steps)
+
+
+def compute(z, dx, *, timeseries=False, engine="kernel", **params) -> Result:
+    """Validate, run and reduce one simulation; returns a :class:`Result` of plain numbers."""
+    return run(prepare(z, dx, **params), keep_steps=timeseries, engine=engine)
+
+
+def to_dataset(result: Result, params: dict | None = None):
+    """Wrap a :class:`Result` in the annotated xarray Dataset that :func:`simulate` returns."""
+    import xarray as xr
+
+    mu = ("mu_loc",)
+    ds = xr.Dataset(
+        {
+            "crr": (mu, result.crr),
+            "crr_std": (mu, result.crr_std),
+            "locked_steps": (mu, result.locked_steps),
+            "status": (mu, result.status),
+            "crr_moment": ((), result.crr_moment),
+            "contact_fraction": ((), result.contact_fraction),
+            "delta_mean": ((), result.delta_mean),
+        },
+        coords={"mu_loc": result.mu_loc},
+        attrs={"half_slots": result.half_slots, "n_warm": result.n_warm,
+               "n_avg": result.n_avg, "delta0": result.delta0},
+    )
+    if result.steps is not None:
+        s = result.steps
+        n_steps = s["delta"].shape[0]
+        x = (result.half_slots + 1 + np.arange(n_steps)) * result.dx
+        ds = ds.assign(
+            crr_t=(("step", "mu_loc"), s["crr"]),
+            delta_t=(("step",), s["delta"]),
+            load_t=(("step",), s["load"]),
+        ).assign_coords(step=np.arange(n_steps), x=("step", x))
+    if params:
+        for key, value in params.items():
+            if value is not None:
+                ds.attrs[key] = value
+    return metadata.annotate(ds)
+
+
+def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patch",
+             geometry="deformed", K_static=None, contact_length=None, groove_pitch=None,
+             groove_width=0.0, timeseries=False):
+    """Roll a tire over a road profile and return its rolling resistance (the RRM).
+
+    Parameters
+    ----------
+    z : array_like
+        Road heights [m], uniform spacing, positive up; taken as given (no detrending).
+    dx : float
+        Profile spacing [m]; the tire advances one sample per time step.
+    radius, width : float
+        Tire radius R and width l [m].
+    load : float
+        Normal load W [N].
+    speed : float
+        Rolling speed V [m s-1].
+    K : float
+        Rubber stiffness per unit area and compression [N m-3].
+    C : float
+        Rubber viscosity, Kelvin-Voigt dashpot [N s m-3]; 0 for an elastic tread.
+    mu_loc : float or sequence of float
+        Local friction coefficients [1]; all are evaluated in the same pass.
+    kinematics : {"patch", "rolling"}
+        Tread elements fixed in the contact patch, or each staying on its road sample.
+    geometry : {"deformed", "circle"}
+        Flattened carcass (h_k = 0) or the undeformed circle in the window.
+    K_static : float, optional
+        Stiffness of the static contact of step 1 [N m-3]; default K.
+    contact_length : float, optional
+        Apparent contact length L_c [m]; replaces step 1 (delta0 is then NaN).
+    groove_pitch, groove_width : float, optional
+        Tread pattern [m]; road sample j meets rubber iff (j mod P) >= G.
+    timeseries : bool
+        Also return the per-step ``crr_t``, ``delta_t`` and ``load_t`` over all steps.
+
+    Returns
+    -------
+    xarray.Dataset
+        ``crr``, ``crr_std``, ``locked_steps``, ``status`` over ``mu_loc``; the 0-d
+        ``crr_moment``, ``contact_fraction``, ``delta_mean``; attributes ``half_slots``,
+        ``n_warm``, ``n_avg``, ``delta0``.
+
+    Raises
+    ------
+    rrm_fast.RRMError
+        For any invalid argument, before compiled code runs.
+    """
+    params = dict(radius=radius, width=width, load=load, speed=speed, K=K, C=C,
+                  kinematics=kinematics, geometry=geometry, K_static=K_static,
+                  contact_length=contact_length, groove_pitch=groove_pitch,
+                  groove_width=groove_width)
+    result = compute(z, dx, mu_loc=mu_loc, timeseries=timeseries, **params)
+    return to_dataset(result)
