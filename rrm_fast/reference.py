@@ -21,7 +21,8 @@ def solve_load_sorted(a, target):
     return float(candidates[np.argmax(ok)])
 
 
-def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load, speed):
+def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load, speed,
+                   record_step=None):
     """Step 2 by the equations of MODEL.md; returns the same per-step dict as the kernel.
 
     Parameters
@@ -33,6 +34,8 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
     rolling : bool  state per road sample (True) or per slot (``patch``)
     K, C, width, load, speed : rubber stiffness [N m-3], viscosity [N s m-3], tire width
         [m], load [N], speed [m s-1]
+    record_step : int, optional
+        Also return the element forces F_k [N] of that step as ``out["forces"]``.
     """
     z = np.asarray(z, dtype=float)
     mu = np.asarray(mu, dtype=float)
@@ -78,4 +81,6 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
         out["load"][n] = force.sum()
         out["moment"][n] = (force * h_slope).sum() / load
         out["contact"][n] = np.count_nonzero(force > 0.0) / np.count_nonzero(rub)
+        if n == record_step:
+            out["forces"] = force
     return out

@@ -357,3 +357,44 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
                   groove_width=groove_width)
     result = compute(z, dx, mu_loc=mu_loc, timeseries=timeseries, **params)
     return to_dataset(result)
+
+
+def contact_forces(z, dx, step, **params):
+    """The element forces under the tire at one step, for plots of the contact.
+
+    Runs the numpy reference up to ``step`` (only the profile it needs), so it is slow
+    but independent of the kernel. ``params`` are those of :func:`simulate`.
+
+    Returns
+    -------
+    dict
+        ``xi`` slot positions from the tire centre [m], ``x`` their road positions [m],
+        ``force`` F_k [N], ``pressure`` F_k / (l dx) [Pa], ``road`` z under the slots [m],
+        ``delta`` [m] and ``tire``, the undeformed tire surface h_k - delta in road heights [m].
+    """
+    from .reference import roll_reference
+
+    setup = prepare(z, dx, **params)
+    w = setup.window
+    k_a = w.half_slots
+    n_steps = setup.z.size - 2 * k_a - 2
+    step = int(step)
+    if not 0 <= step < n_steps:
+        raise ParameterError(f"step = {step} is outside 0..{n_steps - 1} for this profile.")
+    stop = step + 2 * k_a + 3
+    p = setup.params
+    out = roll_reference(setup.z[:stop], setup.dx, h=w.h, h_slope=w.h_slope,
+                         rubber=setup.void[:stop] == 0.0, mu=setup.mu, rolling=setup.rolling,
+                         K=p["K"], C=p["C"], width=p["width"], load=p["load"],
+                         speed=p["speed"], record_step=step)
+    j = np.arange(step + 1, step + 2 * k_a + 2)
+    delta = float(out["delta"][step])
+    return {
+        "xi": np.arange(-k_a, k_a + 1) * setup.dx,
+        "x": j * setup.dx,
+        "force": out["forces"],
+        "pressure": out["forces"] / (p["width"] * setup.dx),
+        "road": setup.z[j],
+        "delta": delta,
+        "tire": w.h - delta,
+    }
