@@ -1,0 +1,449 @@
+"""Cleaning of measured profiles: from scattered laser readings to a uniform grid.
+
+Each step takes positions ``x`` [m] and heights ``z`` [m] (NaN marks a laser dropout)
+and returns the new arrays with a :class:`~rrm_fast.profiles.profile.CleaningStep` that
+says how many points it touched. :func:`clean` chains them in the order of MODEL.md
+("Inputs") and ISO 13473-1: sort, cut reference plates, interpolate dropouts, remove
+spikes (Annex E), resample to a uniform spacing, detrend by least squares.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from rrm_fast.errors import ProfileError
+from rrm_fast.profiles.profile import CleaningStep
+
+__all__ = [
+    "clean",
+    "sort_by_distance",
+    "find_plates",
+    "cut_plates",
+    "cut_range",
+    "interpolate_dropouts",
+    "fill_gaps",
+    "spike_mask",
+    "despike",
+    "resample_uniform",
+    "detrend",
+    "PLATE_BUFFER",
+]
+
+#: Distance kept clear of a reference plate's edge [m] (the CAPTIF instrument's 2 mm).
+PLATE_BUFFER = 2e-3
+
+
+def sort_by_distance(x, z, *, sort=True, label="profile"):
+    """Put the samples in increasing distance and average samples at the same distance.
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Positions [m] and heights [m].
+    sort : bool
+        False: decreasing or repeated positions are an error instead.
+    label : str
+        Name of the input in error messages.
+
+    Returns
+    -------
+    x, z : numpy.ndarray
+    steps : list of CleaningStep
+        ``sort`` (points moved) and ``duplicates`` (points merged away).
+    """
+    steps = []
+    increasing = np.all(np.diff(x) > 0)
+    if not sort:
+        if not increasing:
+            i = int(np.argmax(np.diff(x) <= 0)) + 1
+            raise ProfileError(
+                f"{label}: distance does not increase at sample {i} "
+                f"(x = {x[i - 1]!r} then {x[i]!r} m); pass sort=True to sort it."
+            )
+        return x, z, [CleaningStep("sort", 0, "off; distances already increasing")]
+    order = np.argsort(x, kind="stable")
+    moved = int(np.count_nonzero(order != np.arange(x.size)))
+    x, z = x[order], z[order]
+    steps.append(CleaningStep("sort", moved, f"{moved} points moved into increasing distance"))
+    uniq, start, counts = np.unique(x, return_index=True, return_counts=True)
+    merged = int(x.size - uniq.size)
+    if merged:
+        # Mean of the finite heights at each repeated position; all-NaN stays a dropout.
+        finite = np.isfinite(z)
+        sums = np.add.reduceat(np.where(finite, z, 0.0), start)
+        nfin = np.add.reduceat(finite.astype(np.int64), start)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            z = np.where(nfin > 0, sums / np.maximum(nfin, 1), np.nan)
+        x = uniq
+    steps.append(
+        CleaningStep("duplicates", merged, f"{merged} repeated positions merged (mean height)")
+    )
+    return x, z, steps
+
+
+def find_plates(x, z, threshold, *, buffer=PLATE_BUFFER):
+    """Find the reference plates at the ends of a scan: heights above ``threshold``.
+
+    The start of the usable profile is ``buffer`` past the last plate sample of the first
+    half; its end is ``buffer`` before the first plate sample of the second half. A
+    dropout inside a plate keeps the height before it (the laser loses the plate edge).
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Sorted positions [m] and heights [m] (NaN = dropout).
+    threshold : float
+        Height above which a sample is a plate [m].
+    buffer : float
+        Clearance from the plate edge [m].
+
+    Returns
+    -------
+    start, end : float or None
+        Keep ``start <= x < end`` [m]; None where there is no plate at that end.
+    """
+    filled = _forward_fill(z)
+    plate = filled > threshold
+    half = int(np.ceil(x.size / 2))
+    first = np.flatnonzero(plate[:half])
+    second = np.flatnonzero(plate[half:])
+    start = end = None
+    if first.size and first[-1] + 1 < x.size:
+        start = float(x[first[-1] + 1] + buffer)
+    if second.size:
+        end = float(x[half + second[0]] - buffer)
+    return start, end
+
+
+def cut_plates(x, z, threshold, *, buffer=PLATE_BUFFER, label="profile"):
+    """Remove the reference plates found by :func:`find_plates`.
+
+    Returns
+    -------
+    x, z : numpy.ndarray
+    step : CleaningStep
+        ``cut_plates``: number of samples removed.
+    """
+    start, end = find_plates(x, z, threshold, buffer=buffer)
+    keep = np.ones(x.size, dtype=bool)
+    if start is not None:
+        keep &= x >= start
+    if end is not None:
+        keep &= x < end
+    removed = int(np.count_nonzero(~keep))
+    where = (
+        f"kept {_mm(start) if start is not None else 'start'} to "
+        f"{_mm(end) if end is not None else 'end'} (plates: heights > {_mm(threshold)})"
+    )
+    if np.count_nonzero(keep) < 2:
+        raise ProfileError(
+            f"{label}: cutting reference plates (heights > {_mm(threshold)}) leaves no "
+            "profile; raise plate_threshold or pass cut_plates=False."
+        )
+    return x[keep], z[keep], CleaningStep("cut_plates", removed, where)
+
+
+def cut_range(x, z, x_range, *, label="profile"):
+    """Keep only ``x_range[0] <= x <= x_range[1]`` [m].
+
+    Returns
+    -------
+    x, z : numpy.ndarray
+    step : CleaningStep
+        ``cut_range``: number of samples removed.
+    """
+    lo, hi = (float(v) for v in x_range)
+    if not lo < hi:
+        raise ProfileError(f"{label}: x_range {x_range!r} must be (start, end) with start < end [m].")
+    keep = (x >= lo) & (x <= hi)
+    if np.count_nonzero(keep) < 2:
+        raise ProfileError(
+            f"{label}: x_range ({lo!r}, {hi!r}) m keeps fewer than 2 samples of a profile "
+            f"spanning {x[0]!r}..{x[-1]!r} m; give a range inside it (in metres)."
+        )
+    removed = int(np.count_nonzero(~keep))
+    return x[keep], z[keep], CleaningStep("cut_range", removed, f"kept {_mm(lo)} to {_mm(hi)}")
+
+
+def fill_gaps(x, z):
+    """Fill NaN heights: linear inside the profile, the nearest valid height at the ends.
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Positions [m] and heights [m], at least one finite.
+
+    Returns
+    -------
+    numpy.ndarray
+        Heights without NaN (a new array).
+    """
+    bad = np.isnan(z)
+    if not bad.any():
+        return z.copy()
+    good = ~bad
+    out = z.copy()
+    # np.interp holds the end values outside the valid range: "nearest" at both ends.
+    out[bad] = np.interp(x[bad], x[good], z[good])
+    return out
+
+
+def interpolate_dropouts(x, z, *, max_dropout=0.2, label="profile"):
+    """Interpolate over laser dropouts (NaN heights), refusing too holey a profile.
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Sorted positions [m] and heights [m].
+    max_dropout : float
+        Largest allowed fraction of dropouts [1] (of the samples kept after cutting).
+    label : str
+        Name of the input in error messages.
+
+    Returns
+    -------
+    z : numpy.ndarray
+        Filled heights.
+    mask : numpy.ndarray of bool
+        True where a dropout was filled.
+    step : CleaningStep
+        ``dropouts``: number of samples filled.
+    """
+    mask = np.isnan(z)
+    n_bad = int(np.count_nonzero(mask))
+    if n_bad == z.size:
+        raise ProfileError(
+            f"{label}: every height is NaN (all {z.size} samples are dropouts); "
+            "check the height column and the file."
+        )
+    fraction = n_bad / z.size
+    if fraction > max_dropout:
+        raise ProfileError(
+            f"{label}: {100 * fraction:.1f} % of the heights are dropouts, above the "
+            f"allowed {100 * max_dropout:.1f} %; raise max_dropout or use a better scan."
+        )
+    filled = fill_gaps(x, z)
+    step = CleaningStep(
+        "dropouts", n_bad, f"{n_bad} dropouts ({100 * fraction:.2f} %) filled, linear inside, nearest at the ends"
+    )
+    return filled, mask, step
+
+
+def spike_mask(z, spacing, alpha):
+    """Spikes per ISO 13473-1 Annex E: both samples of a jump of ``alpha * spacing`` or more.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m] without NaN.
+    spacing : float
+        Sampling interval [m] (the mean spacing for an uneven profile).
+    alpha : float
+        Threshold factor [1]: a jump between neighbours of at least ``alpha * spacing``
+        (a slope of ``alpha``) marks both neighbours as spikes.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+    """
+    jump = np.abs(np.diff(z)) >= alpha * spacing
+    mask = np.zeros(z.size, dtype=bool)
+    mask[1:] |= jump
+    mask[:-1] |= jump
+    return mask
+
+
+def despike(x, z, *, alpha=3.0):
+    """Replace spikes (:func:`spike_mask`) by interpolation, as for dropouts.
+
+    Returns
+    -------
+    z : numpy.ndarray
+    mask : numpy.ndarray of bool
+        True where a spike was replaced.
+    step : CleaningStep
+        ``spikes``: number of samples replaced.
+    """
+    spacing = float(np.mean(np.diff(x)))
+    mask = spike_mask(z, spacing, alpha)
+    n = int(np.count_nonzero(mask))
+    if n == z.size:
+        raise ProfileError(
+            f"every sample is a spike at alpha = {alpha!r} (threshold {alpha * spacing:.3g} m "
+            "per sample); raise spike_alpha or pass despike=False."
+        )
+    if n:
+        z = z.copy()
+        z[mask] = np.nan
+        z = fill_gaps(x, z)
+    return z, mask, CleaningStep("spikes", n, f"{n} spike samples interpolated (alpha = {alpha:g}, jump >= {_mm(alpha * spacing)})")
+
+
+def resample_uniform(x, z, dropouts=None, *, dx=None, label="profile"):
+    """Linear interpolation onto ``x0 + k dx``; ``dx`` defaults to the median spacing.
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Sorted, distinct positions [m] and finite heights [m].
+    dropouts : numpy.ndarray of bool, optional
+        Dropout flags at ``x``; carried to the new grid (a new sample is a dropout when
+        the interpolated flag is at least one half).
+    dx : float, optional
+        New spacing [m].
+
+    Returns
+    -------
+    z : numpy.ndarray
+        Heights on the uniform grid.
+    dx : float
+    dropouts : numpy.ndarray of bool or None
+    step : CleaningStep
+        ``resample``: number of samples on the new grid (0 when the input was already
+        uniform at that spacing and was kept as it is).
+    """
+    steps = np.diff(x)
+    median = float(np.median(steps))
+    new_dx = median if dx is None else float(dx)
+    if not (np.isfinite(new_dx) and new_dx > 0):
+        raise ProfileError(f"{label}: resampling spacing dx = {dx!r} must be a positive number [m].")
+    uniform = np.all(np.abs(steps - new_dx) <= 1e-6 * new_dx)
+    if uniform:
+        return z.copy(), new_dx, dropouts, CleaningStep("resample", 0, f"already uniform at {_mm(new_dx)}")
+    n = int(np.floor((x[-1] - x[0]) / new_dx + 1e-9)) + 1
+    if n < 2:
+        raise ProfileError(f"{label}: spacing dx = {new_dx!r} m is longer than the profile; give a smaller dx.")
+    xn = x[0] + np.arange(n) * new_dx
+    zn = np.interp(xn, x, z)
+    dn = None
+    if dropouts is not None:
+        dn = np.interp(xn, x, dropouts.astype(np.float64)) >= 0.5
+    detail = f"spacing {_mm(steps.min())}..{_mm(steps.max())} -> uniform {_mm(new_dx)} (linear)"
+    return zn, new_dx, dn, CleaningStep("resample", n, detail)
+
+
+def detrend(z, dx):
+    """Subtract the least-squares line over all samples: z <- z - (a + b x) (MODEL.md).
+
+    Returns
+    -------
+    z : numpy.ndarray
+    step : CleaningStep
+        ``detrend``: every sample is touched; the detail gives a [m] and b [1].
+    """
+    x = np.arange(z.size) * dx
+    b, a = np.polyfit(x, z, 1)
+    return z - (a + b * x), CleaningStep("detrend", int(z.size), f"removed a = {a:.6g} m, b = {b:.6g}")
+
+
+def clean(
+    x,
+    z,
+    *,
+    label="profile",
+    sort=True,
+    cut_plates_=False,
+    plate_threshold=None,
+    x_range=None,
+    interpolate_dropouts_=True,
+    max_dropout=0.2,
+    despike_=True,
+    spike_alpha=3.0,
+    resample=True,
+    dx=None,
+    detrend_=True,
+):
+    """Run the cleaning chain on raw readings (see :func:`~rrm_fast.profiles.load_profile`).
+
+    Parameters
+    ----------
+    x, z : numpy.ndarray
+        Positions [m] (finite) and heights [m] (NaN = dropout).
+    label : str
+        Name of the input in error messages.
+    sort, cut_plates_, interpolate_dropouts_, despike_, resample, detrend_ : bool
+        Switch each step on or off (a step that is off is reported with 0 touched).
+    plate_threshold : float, optional
+        Plate height threshold [m] (needed when ``cut_plates_``).
+    x_range : (float, float), optional
+        Explicit range to keep [m], applied after plates.
+    max_dropout : float
+        Largest allowed dropout fraction [1].
+    spike_alpha : float
+        Spike threshold factor [1].
+    dx : float, optional
+        Spacing of the uniform grid [m]; default the median spacing.
+
+    Returns
+    -------
+    z : numpy.ndarray
+        Clean heights on the uniform grid [m].
+    dx : float
+        Their spacing [m].
+    dropouts : numpy.ndarray of bool
+        True where a height fills a dropout.
+    report : tuple of CleaningStep
+    """
+    x = np.asarray(x, dtype=np.float64)
+    z = np.asarray(z, dtype=np.float64)
+    report = []
+    x, z, steps = sort_by_distance(x, z, sort=sort, label=label)
+    report += steps
+    if cut_plates_:
+        if plate_threshold is None:
+            raise ProfileError(f"{label}: cut_plates needs plate_threshold [m] (heights above it are plates).")
+        x, z, step = cut_plates(x, z, float(plate_threshold), label=label)
+    else:
+        step = CleaningStep("cut_plates", 0, "off")
+    report.append(step)
+    if x_range is not None:
+        x, z, step = cut_range(x, z, x_range, label=label)
+        report.append(step)
+    if x.size < 2:
+        raise ProfileError(f"{label}: fewer than 2 samples left; give a longer profile.")
+    if interpolate_dropouts_:
+        z, dropouts, step = interpolate_dropouts(x, z, max_dropout=max_dropout, label=label)
+    else:
+        dropouts = np.isnan(z)
+        if dropouts.any():
+            raise ProfileError(
+                f"{label}: {int(dropouts.sum())} heights are NaN (dropouts) and "
+                "interpolate_dropouts=False; interpolate them or remove them from the file."
+            )
+        step = CleaningStep("dropouts", 0, "off")
+    report.append(step)
+    if despike_:
+        z, spikes, step = despike(x, z, alpha=float(spike_alpha))
+    else:
+        step = CleaningStep("spikes", 0, "off")
+    report.append(step)
+    if resample:
+        z, dx_out, dropouts, step = resample_uniform(x, z, dropouts, dx=dx, label=label)
+    else:
+        steps_ = np.diff(x)
+        dx_out = float(np.median(steps_)) if dx is None else float(dx)
+        if not np.all(np.abs(steps_ - dx_out) <= 1e-6 * dx_out):
+            raise ProfileError(
+                f"{label}: spacing is not uniform ({_mm(steps_.min())}..{_mm(steps_.max())}) "
+                "and resample=False; pass resample=True."
+            )
+        step = CleaningStep("resample", 0, "off")
+    report.append(step)
+    if detrend_:
+        z, step = detrend(z, dx_out)
+    else:
+        step = CleaningStep("detrend", 0, "off")
+    report.append(step)
+    return z, dx_out, dropouts, tuple(report)
+
+
+def _forward_fill(z):
+    """Replace each NaN by the last finite value before it (leading NaN stay NaN)."""
+    idx = np.where(np.isnan(z), 0, np.arange(z.size))
+    np.maximum.accumulate(idx, out=idx)
+    out = z[idx]
+    return out
+
+
+def _mm(v):
+    return f"{1e3 * v:.4g} mm"

@@ -1,0 +1,194 @@
+"""The road profile type: uniform heights, their spacing, provenance and cleaning report.
+
+A :class:`Profile` is what the model rolls over: heights ``z`` [m], positive up, on a
+uniform grid of spacing ``dx`` [m], starting at x = 0. It carries where it came from
+(``name``, ``source``), a checksum of its numbers (``sha256``) and the list of cleaning
+steps that produced it (``report``), so a result can always be traced back to its input.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rrm_fast.errors import ProfileError
+
+__all__ = ["CleaningStep", "Profile", "profile_checksum"]
+
+
+@dataclass(frozen=True)
+class CleaningStep:
+    """One step of the cleaning of a measured profile.
+
+    Parameters
+    ----------
+    name : str
+        The step (``"sort"``, ``"cut_plates"``, ``"dropouts"``, ``"spikes"``,
+        ``"resample"``, ``"detrend"``, ...).
+    touched : int
+        How many points the step changed, removed or created [1].
+    detail : str
+        What it did, in words (thresholds, ranges, new spacing).
+    """
+
+    name: str
+    touched: int
+    detail: str = ""
+
+
+def profile_checksum(z: np.ndarray, dx: float) -> str:
+    """SHA-256 of the float64 heights' bytes followed by the float64 bytes of ``dx``.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m].
+    dx : float
+        Spacing [m].
+
+    Returns
+    -------
+    str
+        Hexadecimal digest.
+    """
+    h = hashlib.sha256()
+    h.update(np.ascontiguousarray(z, dtype=np.float64).tobytes())
+    h.update(np.float64(dx).tobytes())
+    return h.hexdigest()
+
+
+@dataclass(frozen=True, eq=False)
+class Profile:
+    """A road profile on a uniform grid, ready to roll over.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m], positive up, float64, finite; stored read-only.
+    dx : float
+        Uniform spacing [m], > 0.
+    name : str
+        Short name (file stem, surrogate name).
+    source : str
+        Where the heights came from (a path, or a description of a synthetic surface).
+    sha256 : str
+        Checksum of ``z`` and ``dx`` (:func:`profile_checksum`); computed when left empty.
+    report : tuple of CleaningStep
+        The cleaning steps applied when the profile was loaded, in order.
+    dropouts : numpy.ndarray of bool or None
+        Optional mask on the uniform grid, True where the height was filled in over a
+        laser dropout (used for the ISO 13473-1 segment validity). None: all measured.
+
+    Notes
+    -----
+    Two profiles with the same ``sha256`` hold the same numbers; equality is identity
+    (arrays do not compare to a single truth value).
+    """
+
+    z: np.ndarray
+    dx: float
+    name: str = "profile"
+    source: str = ""
+    sha256: str = ""
+    report: tuple = ()
+    dropouts: np.ndarray | None = field(default=None, repr=False)
+
+    def __post_init__(self):
+        z = np.array(self.z, dtype=np.float64, copy=True)
+        if z.ndim != 1:
+            raise ProfileError(
+                f"Profile {self.name!r}: heights must be a 1-D array, got shape {z.shape}; "
+                "pass one height per position."
+            )
+        if z.size < 2:
+            raise ProfileError(
+                f"Profile {self.name!r}: needs at least 2 heights, got {z.size}; "
+                "give a longer profile."
+            )
+        if not np.all(np.isfinite(z)):
+            bad = int(np.count_nonzero(~np.isfinite(z)))
+            raise ProfileError(
+                f"Profile {self.name!r}: {bad} heights are NaN or infinite; clean the "
+                "profile first (load_profile interpolates dropouts)."
+            )
+        dx = float(self.dx)
+        if not (np.isfinite(dx) and dx > 0):
+            raise ProfileError(
+                f"Profile {self.name!r}: spacing dx = {self.dx!r} is not a positive "
+                "finite number [m]; give the sample spacing in metres."
+            )
+        z.flags.writeable = False
+        object.__setattr__(self, "z", z)
+        object.__setattr__(self, "dx", dx)
+        object.__setattr__(self, "report", tuple(self.report))
+        if self.dropouts is not None:
+            mask = np.array(self.dropouts, dtype=bool, copy=True)
+            if mask.shape != z.shape:
+                raise ProfileError(
+                    f"Profile {self.name!r}: dropout mask shape {mask.shape} differs from "
+                    f"the heights' {z.shape}; give one flag per height."
+                )
+            mask.flags.writeable = False
+            object.__setattr__(self, "dropouts", mask)
+        if not self.sha256:
+            object.__setattr__(self, "sha256", profile_checksum(z, dx))
+
+    @property
+    def n(self) -> int:
+        """Number of samples [1]."""
+        return int(self.z.size)
+
+    @property
+    def x(self) -> np.ndarray:
+        """Positions of the samples [m], ``x_j = j dx``."""
+        return np.arange(self.n) * self.dx
+
+    @property
+    def length(self) -> float:
+        """Profile length [m], ``n dx``."""
+        return self.n * self.dx
+
+    def __repr__(self) -> str:
+        return (
+            f"Profile(name={self.name!r}, n={self.n}, dx={self.dx:.6g} m, "
+            f"length={self.length:.6g} m, sha256={self.sha256[:12]}...)"
+        )
+
+    def to_netcdf(self, path) -> None:
+        """Write the profile to NetCDF (variable ``z``, attributes ``dx``, ``name``, ...).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            Output file; read it back with ``load_profile(path)``.
+        """
+        try:
+            import xarray as xr
+        except ImportError as exc:  # pragma: no cover - xarray is a dependency
+            raise ProfileError(
+                "Writing NetCDF needs xarray and netCDF4: pip install xarray netCDF4"
+            ) from exc
+        attrs = {
+            "dx": self.dx,
+            "name": self.name,
+            "source": self.source,
+            "sha256": self.sha256,
+            "cleaning": "; ".join(f"{s.name}: {s.touched} ({s.detail})" for s in self.report),
+            "Conventions": "CF-1.8",
+            "title": f"rrm_fast road profile {self.name}",
+        }
+        data_vars = {"z": ("x", self.z, {"units": "m", "long_name": "profile height, positive up"})}
+        if self.dropouts is not None:
+            data_vars["dropout"] = (
+                "x",
+                self.dropouts.astype(np.int8),
+                {"units": "1", "long_name": "1 where the height fills a laser dropout"},
+            )
+        ds = xr.Dataset(
+            data_vars,
+            coords={"x": ("x", self.x, {"units": "m", "long_name": "distance along the profile"})},
+            attrs=attrs,
+        )
+        ds.to_netcdf(path, engine="netcdf4")
