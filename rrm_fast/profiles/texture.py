@@ -1,0 +1,422 @@
+"""Texture measures of a profile: MPD and ETD per ISO 13473-1 (2019), roughness, spectrum.
+
+MPD follows the standard's own processing chain, on top of the cleaned profile:
+
+1. resample to the standard's spacing (0.5 mm or 1.0 mm) by averaging the samples in each
+   interval (bins from x = 0);
+2. spikes (Annex E): both neighbours of a jump of ``alpha * spacing`` or more are replaced
+   by linear interpolation;
+3. low-pass filter (Annex D): the 2nd-order Butterworth with its cut-off at 2.4 mm
+   wavelength, applied zero-phase (forward and backward, gain ``|H|^2``);
+4. 100 mm segments from the start of the profile (whole segments only); slope suppression
+   by a least-squares line per segment (spot / laboratory profiles);
+5. MSD = mean of the peaks of the two 50 mm halves minus the segment mean;
+6. a segment is valid when at most 10 % of its samples were dropouts and at most 5 % of
+   its resampled values were spikes; MPD = mean of the valid MSDs.
+
+ETD = 0.2 mm + 0.8 MPD. The roughness measures Rq, Rsk, Rku and the RMS slope are taken
+on the cleaned profile itself at its own spacing; the spectrum gives one-third-octave band
+levels in the style of ISO 13473-4 (dB re 1e-6 m).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy import signal
+
+from rrm_fast.errors import ProfileError
+from rrm_fast.profiles.clean import fill_gaps, spike_mask
+from rrm_fast.profiles.profile import Profile
+
+__all__ = [
+    "TextureMeasures",
+    "texture_measures",
+    "mean_profile_depth",
+    "iso_resample",
+    "iso_lowpass",
+    "segment_msd",
+    "third_octave_levels",
+    "LOWPASS_CUTOFF_WAVELENGTH",
+    "SEGMENT_LENGTH",
+]
+
+#: Cut-off wavelength of the ISO 13473-1 low-pass filter [m].
+LOWPASS_CUTOFF_WAVELENGTH = 2.4e-3
+#: Segment (baseline) length of ISO 13473-1 [m].
+SEGMENT_LENGTH = 0.1
+#: Reference of the texture level, ISO 13473-4 [m].
+LEVEL_REFERENCE = 1e-6
+
+
+@dataclass(frozen=True)
+class TextureMeasures:
+    """Texture measures of one profile, SI units.
+
+    Attributes
+    ----------
+    mpd : float
+        Mean profile depth [m] (NaN when no segment is valid).
+    mpd_std : float
+        Sample standard deviation of the valid MSDs [m] (NaN with fewer than two).
+    etd : float
+        Estimated texture depth, 0.2 mm + 0.8 MPD [m].
+    n_segments : int
+        Whole 100 mm segments in the profile [1].
+    valid_segments : int
+        Segments passing the dropout and spike limits [1].
+    rq : float
+        Root-mean-square height about the mean [m].
+    rsk : float
+        Skewness mean(z^3) / Rq^3 [1]: positive for peaks, negative for pores/plateaux.
+    rku : float
+        Kurtosis mean(z^4) / Rq^4 [1].
+    rms_slope : float
+        Root-mean-square of the first differences dz/dx [1].
+    dropout_fraction : float
+        Fraction of the profile's samples that filled dropouts [1].
+    spike_fraction : float
+        Fraction of the resampled values flagged as spikes [1].
+    dx : float
+        Profile spacing [m].
+    length : float
+        Profile length [m].
+    spacing : float
+        ISO resampling interval used for MPD [m].
+    msd : tuple of float
+        Mean segment depth of every segment [m].
+    segment_valid : tuple of bool
+        Validity of every segment.
+    band_wavelengths : tuple of float
+        Centre wavelengths of the one-third-octave bands [m].
+    band_levels : tuple of float
+        Texture level in each band [dB re 1e-6 m].
+    """
+
+    mpd: float
+    mpd_std: float
+    etd: float
+    n_segments: int
+    valid_segments: int
+    rq: float
+    rsk: float
+    rku: float
+    rms_slope: float
+    dropout_fraction: float
+    spike_fraction: float
+    dx: float
+    length: float
+    spacing: float
+    msd: tuple
+    segment_valid: tuple
+    band_wavelengths: tuple
+    band_levels: tuple
+
+    def as_dict(self) -> dict:
+        """The measures as a plain dict (tuples become lists), SI units."""
+        d = asdict(self)
+        for k, v in d.items():
+            if isinstance(v, tuple):
+                d[k] = list(v)
+        return d
+
+
+def texture_measures(
+    profile: Profile,
+    *,
+    spacing=0.5e-3,
+    spike_alpha=3.0,
+    max_segment_dropout=0.1,
+    max_segment_spikes=0.05,
+) -> TextureMeasures:
+    """MPD, ETD (ISO 13473-1), Rq, Rsk, Rku, RMS slope and band levels of a profile.
+
+    Parameters
+    ----------
+    profile : Profile
+        A cleaned profile on a uniform grid.
+    spacing : float
+        ISO resampling interval [m]: 0.5e-3 (default) or 1.0e-3; at least ``profile.dx``.
+    spike_alpha : float or None
+        Spike threshold factor alpha [1] on the resampled profile (ISO Annex E); None
+        switches spike handling off.
+    max_segment_dropout : float
+        Largest dropout ratio of a valid segment [1].
+    max_segment_spikes : float
+        Largest spike ratio of a valid segment [1].
+
+    Returns
+    -------
+    TextureMeasures
+    """
+    if not isinstance(profile, Profile):
+        raise ProfileError(f"texture_measures needs a Profile, got {type(profile).__name__}; use load_profile().")
+    z, dx = profile.z, profile.dx
+    mpd, mpd_std, msd, valid, spikes = mean_profile_depth(
+        profile,
+        spacing=spacing,
+        spike_alpha=spike_alpha,
+        max_segment_dropout=max_segment_dropout,
+        max_segment_spikes=max_segment_spikes,
+    )
+    zc = z - z.mean()
+    rq = float(np.sqrt(np.mean(zc**2)))
+    if rq > 0:
+        rsk = float(np.mean(zc**3) / rq**3)
+        rku = float(np.mean(zc**4) / rq**4)
+    else:
+        rsk = rku = float("nan")
+    rms_slope = float(np.sqrt(np.mean((np.diff(z) / dx) ** 2)))
+    wl, lv = third_octave_levels(z, dx)
+    drop = float(profile.dropouts.mean()) if profile.dropouts is not None else 0.0
+    return TextureMeasures(
+        mpd=mpd,
+        mpd_std=mpd_std,
+        etd=0.2e-3 + 0.8 * mpd,
+        n_segments=len(msd),
+        valid_segments=int(np.count_nonzero(valid)),
+        rq=rq,
+        rsk=rsk,
+        rku=rku,
+        rms_slope=rms_slope,
+        dropout_fraction=drop,
+        spike_fraction=spikes,
+        dx=dx,
+        length=profile.length,
+        spacing=float(spacing),
+        msd=tuple(float(v) for v in msd),
+        segment_valid=tuple(bool(v) for v in valid),
+        band_wavelengths=tuple(float(v) for v in wl),
+        band_levels=tuple(float(v) for v in lv),
+    )
+
+
+def mean_profile_depth(
+    profile: Profile,
+    *,
+    spacing=0.5e-3,
+    spike_alpha=3.0,
+    max_segment_dropout=0.1,
+    max_segment_spikes=0.05,
+):
+    """MPD of a profile by the ISO 13473-1 chain (module docstring, steps 1-6).
+
+    Parameters
+    ----------
+    profile : Profile
+    spacing, spike_alpha, max_segment_dropout, max_segment_spikes
+        As in :func:`texture_measures`.
+
+    Returns
+    -------
+    mpd : float
+        [m], NaN when no segment is valid.
+    mpd_std : float
+        [m], sample standard deviation of the valid MSDs.
+    msd : numpy.ndarray
+        MSD of every whole segment [m].
+    valid : numpy.ndarray of bool
+    spike_fraction : float
+        Fraction of resampled values that were spikes [1].
+    """
+    spacing = float(spacing)
+    if not (np.isfinite(spacing) and spacing > 0):
+        raise ProfileError(f"spacing = {spacing!r} must be a positive interval [m] (ISO: 0.5e-3 or 1e-3).")
+    zr, bins_of_sample = iso_resample(profile.z, profile.dx, spacing)
+    per_segment = int(round(SEGMENT_LENGTH / spacing))
+    n_seg = zr.size // per_segment
+    if zr.size < 2:
+        return float("nan"), float("nan"), np.zeros(0), np.zeros(0, bool), 0.0
+    if spike_alpha is not None:
+        spikes = spike_mask(zr, spacing, float(spike_alpha))
+        if spikes.all():
+            raise ProfileError(
+                f"{profile.name}: every resampled value is a spike at alpha = {spike_alpha!r}; "
+                "raise spike_alpha or check the height units."
+            )
+        if spikes.any():
+            zs = zr.copy()
+            zs[spikes] = np.nan
+            zr = fill_gaps(np.arange(zr.size, dtype=np.float64), zs)
+    else:
+        spikes = np.zeros(zr.size, dtype=bool)
+    zf = iso_lowpass(zr, spacing)
+    msd = segment_msd(zf[: n_seg * per_segment], per_segment)
+    # Segment validity: dropout ratio on the profile's own samples, spike ratio on the
+    # resampled values (ISO 13473-1, 7.3 and 7.5).
+    spike_ratio = spikes[: n_seg * per_segment].reshape(n_seg, per_segment).mean(axis=1) if n_seg else np.zeros(0)
+    if profile.dropouts is not None and n_seg:
+        seg_of_sample = bins_of_sample // per_segment
+        inside = (bins_of_sample >= 0) & (seg_of_sample < n_seg)
+        counts = np.bincount(seg_of_sample[inside], minlength=n_seg)
+        drops = np.bincount(seg_of_sample[inside], weights=profile.dropouts[inside], minlength=n_seg)
+        drop_ratio = drops / np.maximum(counts, 1)
+    else:
+        drop_ratio = np.zeros(n_seg)
+    valid = (drop_ratio <= max_segment_dropout) & (spike_ratio <= max_segment_spikes)
+    good = msd[valid]
+    mpd = float(good.mean()) if good.size else float("nan")
+    mpd_std = float(good.std(ddof=1)) if good.size >= 2 else float("nan")
+    return mpd, mpd_std, msd, valid, float(spikes.mean())
+
+
+def iso_resample(z, dx, spacing):
+    """Average the samples in each interval of ``spacing`` from x = 0 (whole intervals only).
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m] at ``j dx``.
+    dx : float
+        Spacing [m].
+    spacing : float
+        New interval [m]; at least ``dx``.
+
+    Returns
+    -------
+    zr : numpy.ndarray
+        Mean height in each whole interval [m].
+    bin_of_sample : numpy.ndarray of int
+        Interval index of every input sample (``>= zr.size`` for a partial last interval).
+    """
+    ratio = spacing / dx
+    if ratio < 1 - 1e-9:
+        raise ProfileError(
+            f"profile spacing dx = {dx:.4g} m is coarser than the ISO interval {spacing:.4g} m; "
+            "pass spacing=1e-3 (ISO allows 0.5 mm or 1.0 mm) or use a finer profile."
+        )
+    n = z.size
+    if abs(ratio - round(ratio)) <= 1e-9 * ratio:
+        # Whole number of samples per interval: exact integer binning.
+        r = int(round(ratio))
+        bins = np.arange(n) // r
+        nb = n // r
+        zr = z[: nb * r].reshape(nb, r).mean(axis=1)
+        return zr, bins
+    bins = np.floor(np.arange(n) * (dx / spacing) + 1e-9).astype(np.int64)
+    nb = int(np.floor(n * dx / spacing + 1e-9))
+    inside = bins < nb
+    counts = np.bincount(bins[inside], minlength=nb)
+    sums = np.bincount(bins[inside], weights=z[inside], minlength=nb)
+    return sums / counts, bins
+
+
+def iso_lowpass(z, spacing, cutoff_wavelength=LOWPASS_CUTOFF_WAVELENGTH):
+    """Zero-phase 2nd-order Butterworth low-pass (ISO 13473-1 Annex D), cut-off 2.4 mm.
+
+    The filter is applied in the frequency domain with the gain ``|H|^2`` of a forward and
+    backward pass, to the profile minus its least-squares line, mirrored at its ends; the
+    line is added back. A constant or a linear trend therefore passes unchanged, and the
+    result of a reversed profile is the reversed result (the edge handling is symmetric).
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m] at interval ``spacing``.
+    spacing : float
+        Sampling interval [m].
+    cutoff_wavelength : float
+        -3 dB wavelength of one pass [m].
+
+    Returns
+    -------
+    numpy.ndarray
+    """
+    n = z.size
+    if n < 3:
+        return z.copy()
+    wn = 2.0 * spacing / cutoff_wavelength  # fraction of Nyquist
+    if wn >= 1.0:
+        return z.copy()  # the cut-off is beyond the sampled band
+    sos = signal.butter(2, wn, btype="low", output="sos")
+    t = np.arange(n, dtype=np.float64) - (n - 1) / 2.0
+    b = np.dot(t, z) / np.dot(t, t)
+    a = z.mean()
+    resid = z - (a + b * t)
+    ext = np.concatenate([resid, resid[::-1]])
+    w = np.pi * np.arange(n + 1) / n  # rfft frequencies of length 2n [rad/sample]
+    gain = np.abs(_sos_response(sos, w)) ** 2
+    out = np.fft.irfft(np.fft.rfft(ext) * gain, 2 * n)[:n]
+    return out + (a + b * t)
+
+
+def _sos_response(sos, w):
+    zinv = np.exp(-1j * w)
+    h = np.ones_like(zinv)
+    for b0, b1, b2, a0, a1, a2 in sos:
+        h *= (b0 + b1 * zinv + b2 * zinv**2) / (a0 + a1 * zinv + a2 * zinv**2)
+    return h
+
+
+def segment_msd(z, per_segment):
+    """Mean segment depth of consecutive segments after least-squares slope suppression.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Filtered heights [m], a whole number of segments.
+    per_segment : int
+        Samples per segment.
+
+    Returns
+    -------
+    numpy.ndarray
+        MSD = (peak of first half + peak of second half) / 2 - mean, per segment [m].
+    """
+    if z.size == 0:
+        return np.zeros(0)
+    seg = z.reshape(-1, per_segment)
+    t = np.arange(per_segment, dtype=np.float64) - (per_segment - 1) / 2.0
+    slope = seg @ t / np.dot(t, t)
+    seg = seg - seg.mean(axis=1, keepdims=True) - slope[:, None] * t[None, :]
+    half = per_segment // 2
+    peaks = 0.5 * (seg[:, :half].max(axis=1) + seg[:, half:].max(axis=1))
+    return peaks - seg.mean(axis=1)
+
+
+def third_octave_levels(z, dx):
+    """Texture levels in one-third-octave bands, ISO 13473-4 style.
+
+    The level of a band is ``10 log10(P / (1e-6 m)^2)`` with ``P`` the mean-square height
+    in the band from the periodogram of the mean-removed profile (the band powers add up
+    to the variance). Bands have exact centres ``10^(k/10)`` cycles per metre and edges
+    ``10^(+-1/20)`` times the centre; only bands between two wavelengths per profile
+    length and two samples per wavelength that hold a spectral line are returned.
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Heights [m].
+    dx : float
+        Spacing [m].
+
+    Returns
+    -------
+    wavelengths : numpy.ndarray
+        Band centre wavelengths [m], decreasing.
+    levels : numpy.ndarray
+        Band levels [dB re 1e-6 m] (-inf for a band without texture).
+    """
+    n = z.size
+    zc = z - z.mean()
+    spec = np.abs(np.fft.rfft(zc)) ** 2 / n**2
+    spec[1:] *= 2.0
+    if n % 2 == 0:
+        spec[-1] /= 2.0  # the Nyquist line appears once
+    f = np.arange(spec.size) / (n * dx)  # [1/m]
+    length = n * dx
+    k_lo = int(np.ceil(10 * np.log10(2.0 / length) + 0.5))
+    k_hi = int(np.floor(10 * np.log10(1.0 / (2.0 * dx)) - 0.5))
+    wl, lv = [], []
+    for k in range(k_lo, k_hi + 1):
+        fc = 10.0 ** (k / 10.0)
+        lo, hi = fc * 10.0 ** (-0.05), fc * 10.0 ** 0.05
+        sel = (f >= lo) & (f < hi)
+        if not sel.any():
+            continue
+        p = spec[sel].sum()
+        wl.append(1.0 / fc)
+        with np.errstate(divide="ignore"):
+            lv.append(10.0 * np.log10(p / LEVEL_REFERENCE**2))
+    return np.array(wl), np.array(lv)
