@@ -11,7 +11,7 @@ from scipy.optimize import brentq
 import rrm_fast
 from rrm_fast.simulate import compute
 
-from conftest import DX, sine_profile
+from model_cases import DX, sine_profile
 
 pytestmark = pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
 

@@ -6,7 +6,7 @@ import pytest
 import rrm_fast
 from rrm_fast.simulate import compute
 
-from conftest import DX
+from model_cases import DX
 
 
 def test_dataset_layout(sine, ws):

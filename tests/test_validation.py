@@ -8,7 +8,7 @@ import pytest
 import rrm_fast
 from rrm_fast import ParameterError, ProfileError, RRMError, RRMWarning, simulate
 
-from conftest import DX
+from model_cases import DX
 
 
 @pytest.fixture
