@@ -52,37 +52,42 @@ def _friction_factors(z, dx, mu, phi, locked):
             locked[q, j + 1] = count
 
 
-@njit(nogil=True, cache=True)
-def _solve_load(a, target, d):
-    """Exact root of  sum_i max(0, d - a_i) = target  (Eq. 3 divided by A).
+# Reassociation lets LLVM vectorise the sums over slots; it changes only rounding (the
+# tests hold the kernel to the plain numpy version within 1e-9). No flag assumes finite
+# values: void slots carry +inf.
+FAST = {"reassoc", "contract", "nsz"}
 
-    The left side is convex, piecewise linear and increasing. One Newton step from any d
-    with at least one active element lands at or right of the root; from there Newton
-    decreases monotonically and stops when the active set {a_i < d} no longer changes,
-    at which point d = (target + sum of active a_i) / (their count) exactly. Void slots
-    carry a_i = +inf. ``d`` is the warm start (the previous step's delta).
-    """
-    n = a.shape[0]
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def _active(a, d):
+    """Count and sum of the offsets a_i < d: the active set of the load function at d."""
     count = 0
     total = 0.0
-    for i in range(n):
+    for i in range(a.shape[0]):
         if a[i] < d:
             count += 1
             total += a[i]
+    return count, total
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
+def _newton(a, target, d, count, total):
+    """Newton on f(d) = sum_i max(0, d - a_i) = target, given f's active set at d.
+
+    f is convex, piecewise linear and increasing. One Newton step from any d with at least
+    one active element lands at or right of the root; from there Newton decreases
+    monotonically and stops when the active set {a_i < d} no longer changes, at which
+    point d = (target + sum of active a_i) / (their count) exactly.
+    """
     if count == 0:
         # Every finite element active: that line lies below f, so its root is right of f's.
-        for i in range(n):
+        for i in range(a.shape[0]):
             if a[i] < math.inf:
                 count += 1
                 total += a[i]
-    for _ in range(n + 2):
+    for _ in range(a.shape[0] + 2):
         d = (target + total) / count
-        new_count = 0
-        new_total = 0.0
-        for i in range(n):
-            if a[i] < d:
-                new_count += 1
-                new_total += a[i]
+        new_count, new_total = _active(a, d)
         if new_count == count:
             break
         count = new_count
@@ -91,6 +96,16 @@ def _solve_load(a, target, d):
 
 
 @njit(nogil=True, cache=True)
+def _solve_load(a, target, d):
+    """Exact root of  sum_i max(0, d - a_i) = target  (Eq. 3 divided by A), from d.
+
+    Void slots carry a_i = +inf. ``d`` is the warm start (the previous step's delta).
+    """
+    count, total = _active(a, d)
+    return _newton(a, target, d, count, total)
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
 def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slots, delta_start,
           crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
@@ -116,49 +131,59 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
     n_mu = crr_t.shape[1]
     target = load / area
     w = np.zeros(z.shape[0] if rolling else n_slots)
+    keep = np.empty(z.shape[0])  # 1 on rubber, 0 on void: resets a void element's state
+    rubber_below = np.zeros(z.shape[0] + 1, dtype=np.int64)
+    for j in range(z.shape[0]):
+        keep[j] = 1.0 if void[j] == 0.0 else 0.0
+        rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
     a = np.empty(n_slots)
-    w_free = np.empty(n_slots)
     force = np.empty(n_slots)
     d = delta_start
     for n in range(n_steps):
         first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
+        last = first + n_slots
         w_off = first if rolling else 0
-        # Element relaxation and offsets: a_k = h_k - z_j + beta w_prev (inf when void).
+        zn = z[first:last]
+        wn = w[w_off:w_off + n_slots]
+        # Relaxation and offsets a_k = h_k - z_j + beta w_prev (+inf when void), and the
+        # active set of the load function at the warm start, in one pass.
+        count = 0
+        total = 0.0
         for i in range(n_slots):
-            wf = beta * w[w_off + i]
-            w_free[i] = wf
-            a[i] = h[i] - z[first + i] + wf + void[first + i]
-        d = _solve_load(a, target, d)
-        # Contact forces F_k = A max(0, g_k - w_free), new state w = max(g_k, w_free).
+            ai = h[i] - zn[i] + beta * wn[i] + void[first + i]
+            a[i] = ai
+            if ai < d:
+                count += 1
+                total += ai
+        d = _newton(a, target, d, count, total)  # Eq. 3
+        # F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A; Eq. 4 for
+        # the first mu and the moment in the same pass.
+        phi0 = phi[0, first:last]
+        kn = keep[first:last]
         total = 0.0
         moment = 0.0
+        acc = 0.0
         in_contact = 0
-        rubber = 0
         for i in range(n_slots):
-            u = d - a[i]
-            if u > 0.0:
-                in_contact += 1
-            else:
-                u = 0.0
+            u = max(d - a[i], 0.0)
+            in_contact += u > 0.0
             f = area * u
             force[i] = f
             total += f
             moment += f * h_slope[i]
-            if void[first + i] == 0.0:
-                rubber += 1
-                w[w_off + i] = w_free[i] + u
-            else:
-                w[w_off + i] = 0.0
+            acc += f * phi0[i]
+            wn[i] = beta * wn[i] * kn[i] + u
         delta_t[n] = d
         load_t[n] = total
         moment_t[n] = moment / load
-        contact_t[n] = in_contact / rubber
-        # Eq. 2 and 4 for every mu: the forces do not depend on mu.
-        last = first + n_slots
+        contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
+        # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
         for q in range(n_mu):
-            acc = 0.0
-            for i in range(n_slots):
-                acc += force[i] * phi[q, first + i]
+            if q > 0:
+                phiq = phi[q, first:last]
+                acc = 0.0
+                for i in range(n_slots):
+                    acc += force[i] * phiq[i]
             n_locked = 0
             if locked[q, last] != locked[q, first]:
                 for i in range(n_slots):
