@@ -84,8 +84,9 @@ def sort_by_distance(x, z, *, sort=True, label="profile"):
 def find_plates(x, z, threshold, *, buffer=PLATE_BUFFER):
     """Find the reference plates at the ends of a scan: heights above ``threshold``.
 
-    The start of the usable profile is ``buffer`` past the last plate sample of the first
-    half; its end is ``buffer`` before the first plate sample of the second half. A
+    The usable profile starts ``buffer`` past the first sample after the plate of the first
+    half and ends ``buffer`` before the last sample ahead of the plate of the second half
+    (the CAPTIF instrument software's rule). A
     dropout inside a plate keeps the height before it (the laser loses the plate edge).
 
     Parameters
@@ -110,8 +111,8 @@ def find_plates(x, z, threshold, *, buffer=PLATE_BUFFER):
     start = end = None
     if first.size and first[-1] + 1 < x.size:
         start = float(x[first[-1] + 1] + buffer)
-    if second.size:
-        end = float(x[half + second[0]] - buffer)
+    if second.size and half + second[0] >= 1:
+        end = float(x[half + second[0] - 1] - buffer)
     return start, end
 
 
@@ -126,10 +127,12 @@ def cut_plates(x, z, threshold, *, buffer=PLATE_BUFFER, label="profile"):
     """
     start, end = find_plates(x, z, threshold, buffer=buffer)
     keep = np.ones(x.size, dtype=bool)
+    # A 1 pm tolerance so that a sample exactly at the edge (in the file's mm) is treated
+    # the same whatever the rounding of the conversion to metres.
     if start is not None:
-        keep &= x >= start
+        keep &= x >= start - 1e-12
     if end is not None:
-        keep &= x < end
+        keep &= x < end - 1e-12
     removed = int(np.count_nonzero(~keep))
     where = (
         f"kept {_mm(start) if start is not None else 'start'} to "
@@ -246,7 +249,9 @@ def spike_mask(z, spacing, alpha):
     -------
     numpy.ndarray of bool
     """
-    jump = np.abs(np.diff(z)) >= alpha * spacing
+    # The 1e-9 lets a jump of exactly alpha * spacing count despite rounding (in mm the
+    # instrument software rounds the threshold to 1e-6 mm for the same reason).
+    jump = np.abs(np.diff(z)) >= alpha * spacing * (1.0 - 1e-9)
     mask = np.zeros(z.size, dtype=bool)
     mask[1:] |= jump
     mask[:-1] |= jump
