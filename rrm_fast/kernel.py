@@ -64,9 +64,11 @@ def _active(a, d):
     count = 0
     total = 0.0
     for i in range(a.shape[0]):
-        if a[i] < d:
-            count += 1
-            total += a[i]
+        # written as a bool count and a select so that LLVM vectorises it (an `if`
+        # around both updates stays scalar: 1.0 against 0.12 ns per slot here)
+        active = a[i] < d
+        count += active
+        total += a[i] if active else 0.0
     return count, total
 
 
@@ -106,6 +108,45 @@ def _solve_load(a, target, d):
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
+def _tangential_sums(force, phi, first, sums):
+    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
+
+    Four mu values share each pass over the forces (0.08 against 0.10 ns per slot and mu
+    for one at a time); sums[0] is left to the caller, which fuses it with the update.
+    """
+    n = force.shape[0]
+    n_mu = phi.shape[0]
+    q = 1
+    while q + 4 <= n_mu:
+        p0 = phi[q, first:first + n]
+        p1 = phi[q + 1, first:first + n]
+        p2 = phi[q + 2, first:first + n]
+        p3 = phi[q + 3, first:first + n]
+        s0 = 0.0
+        s1 = 0.0
+        s2 = 0.0
+        s3 = 0.0
+        for i in range(n):
+            f = force[i]
+            s0 += f * p0[i]
+            s1 += f * p1[i]
+            s2 += f * p2[i]
+            s3 += f * p3[i]
+        sums[q] = s0
+        sums[q + 1] = s1
+        sums[q + 2] = s2
+        sums[q + 3] = s3
+        q += 4
+    while q < n_mu:
+        p0 = phi[q, first:first + n]
+        s0 = 0.0
+        for i in range(n):
+            s0 += force[i] * p0[i]
+        sums[q] = s0
+        q += 1
+
+
+@njit(nogil=True, cache=True, fastmath=FAST)
 def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slots, delta_start,
           crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
@@ -131,59 +172,65 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
     n_mu = crr_t.shape[1]
     target = load / area
     w = np.zeros(z.shape[0] if rolling else n_slots)
-    keep = np.empty(z.shape[0])  # 1 on rubber, 0 on void: resets a void element's state
+    # The road as the rubber meets it: -inf on void samples, so a_k = +inf there.
+    road = np.empty(z.shape[0])
     rubber_below = np.zeros(z.shape[0] + 1, dtype=np.int64)
     for j in range(z.shape[0]):
-        keep[j] = 1.0 if void[j] == 0.0 else 0.0
+        road[j] = z[j] - void[j]
         rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
+    with_moment = False
+    for i in range(n_slots):
+        with_moment |= h_slope[i] != 0.0
     a = np.empty(n_slots)
     force = np.empty(n_slots)
+    sums = np.empty(n_mu)
     d = delta_start
     for n in range(n_steps):
         first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
         last = first + n_slots
         w_off = first if rolling else 0
-        zn = z[first:last]
+        zn = road[first:last]
         wn = w[w_off:w_off + n_slots]
         # Relaxation and offsets a_k = h_k - z_j + beta w_prev (+inf when void), and the
         # active set of the load function at the warm start, in one pass.
         count = 0
         total = 0.0
         for i in range(n_slots):
-            ai = h[i] - zn[i] + beta * wn[i] + void[first + i]
+            ai = h[i] - zn[i] + beta * wn[i]
             a[i] = ai
-            if ai < d:
-                count += 1
-                total += ai
+            active = ai < d
+            count += active
+            total += ai if active else 0.0
         d = _newton(a, target, d, count, total)  # Eq. 3
         # F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A; Eq. 4 for
         # the first mu and the moment in the same pass.
         phi0 = phi[0, first:last]
-        kn = keep[first:last]
         total = 0.0
-        moment = 0.0
         acc = 0.0
         in_contact = 0
         for i in range(n_slots):
-            u = max(d - a[i], 0.0)
+            ai = a[i]
+            u = max(d - ai, 0.0)
             in_contact += u > 0.0
             f = area * u
             force[i] = f
             total += f
-            moment += f * h_slope[i]
             acc += f * phi0[i]
-            wn[i] = beta * wn[i] * kn[i] + u
+            # a void element (a = +inf) has its state reset
+            wn[i] = beta * wn[i] + u if ai < math.inf else 0.0
+        moment = 0.0
+        if with_moment:
+            for i in range(n_slots):
+                moment += force[i] * h_slope[i]
         delta_t[n] = d
         load_t[n] = total
         moment_t[n] = moment / load
         contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
+        sums[0] = acc
+        _tangential_sums(force, phi, first, sums)
         for q in range(n_mu):
-            if q > 0:
-                phiq = phi[q, first:last]
-                acc = 0.0
-                for i in range(n_slots):
-                    acc += force[i] * phiq[i]
+            acc = sums[q]
             n_locked = 0
             if locked[q, last] != locked[q, first]:
                 for i in range(n_slots):
