@@ -180,6 +180,8 @@ def cell_parameters(ds, sel: dict | None = None, **overrides) -> dict:
             raise RRMError("point = ... given but the result has no point dimension.")
         cell = cell.isel(point=int(point))
     cell = select_cell(cell, sel)
+    cell = cell.isel({d: 0 for d in cell.dims if cell.sizes[d] == 1
+                      and d not in ("profile", "sample", "mu_loc")})
     kwargs = {}
     for name in SIMULATE_PARAMETERS:
         if name not in cell.coords and name not in cell.data_vars:

@@ -1,0 +1,449 @@
+"""Figures of sweep results, one function per figure, each writing PNG and SVG.
+
+- :func:`crr_mpd`: Crr against MPD with the fit line and R^2 (the paper's Figure 6; with
+  measured values also Figure 7, measured Crr against MPD).
+- :func:`crr_measured`: model Crr against measured Crr (the paper's Figure 5).
+- :func:`crr_parameters`: Crr against each swept parameter, one line per profile.
+- :func:`contact`: a profile, its contact window and the pressure under the tire at one
+  step (re-simulated from the heights stored in the result).
+- :func:`crr_series`: Crr_n along the profile (re-simulated likewise).
+
+Every function takes the result Dataset and a cell (``sel``, a dict of swept
+parameter values; unset ones default to the middle of their axis), returns the matplotlib
+Figure and, given ``path``, writes ``path.png`` and ``path.svg``. The command line is
+``python -m rrm_fast.report plot NAME RESULT.nc``. Without a display the Agg backend is
+used.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import matplotlib
+
+if not os.environ.get("DISPLAY") and "MPLBACKEND" not in os.environ:
+    matplotlib.use("Agg")
+
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+from . import analysis  # noqa: E402
+from .errors import RRMError  # noqa: E402
+from .metadata import VARIABLES  # noqa: E402
+
+__all__ = ["PLOTS", "default_cell", "save", "crr_mpd", "crr_measured", "crr_parameters",
+           "contact", "crr_series"]
+
+FORMATS = ("png", "svg")
+
+# How parameters read on axes and in titles: symbol, unit as printed.
+_LABELS = {
+    "K": ("K", "N m$^{-3}$"),
+    "C": ("C", "N s m$^{-3}$"),
+    "mu_loc": (r"$\mu_{loc}$", ""),
+    "K_static": ("$K_s$", "N m$^{-3}$"),
+    "radius": ("R", "m"),
+    "width": ("l", "m"),
+    "load": ("W", "N"),
+    "speed": ("V", "m s$^{-1}$"),
+    "contact_length": ("$L_c$", "m"),
+    "groove_pitch": ("groove pitch", "m"),
+    "groove_width": ("groove width", "m"),
+}
+
+
+def _label(name):
+    symbol, unit = _LABELS.get(name, (name, VARIABLES.get(name, ("", ""))[0]))
+    unit = "" if unit in ("1", "") else unit
+    return f"{symbol} [{unit}]" if unit else symbol
+
+
+def _value(name, value):
+    symbol, unit = _LABELS.get(name, (name, ""))
+    text = f"{value:.3g}" if isinstance(value, (float, int, np.floating)) else str(value)
+    return f"{symbol} = {text}" + (f" {unit}" if unit else "")
+
+
+def default_cell(ds, sel=None) -> dict:
+    """A full cell: ``sel``, and for every other swept dim its middle value.
+
+    ``mu_loc`` defaults to the value nearest 1e-3 (the WS-cone preset's), else the middle.
+    In points mode the default is ``point=0``.
+    """
+    sel = dict(sel or {})
+    crr = ds["crr"]
+    for d in analysis.parameter_dims(crr):
+        if d in sel or crr.sizes[d] == 1:
+            continue
+        values = crr[d].values
+        if d == "mu_loc":
+            sel[d] = float(values[int(np.argmin(np.abs(values - 1e-3)))])
+        else:
+            v = values[(values.size - 1) // 2]
+            sel[d] = v.item() if hasattr(v, "item") else v
+    if "point" in crr.dims and "point" not in sel:
+        sel["point"] = 0
+    return sel
+
+
+def _select(ds, cell):
+    cell = dict(cell)
+    point = cell.pop("point", None)
+    out = ds.isel(point=int(point)) if point is not None else ds
+    return analysis.select_cell(out, cell)
+
+
+def _title_of(ds, cell, skip=()):
+    parts = []
+    one = _select(ds, cell)
+    for name in ("kinematics", "geometry"):
+        if name in one.coords and one[name].ndim == 0 and name not in skip:
+            parts.append(str(one[name].values))
+    for name, value in cell.items():
+        if name in skip or name in ("kinematics", "geometry"):
+            continue
+        if name == "point":
+            for c in one.coords:
+                if one[c].ndim == 0 and ds[c].dims == ("point",):
+                    parts.append(_value(c, float(one[c])))
+            continue
+        parts.append(_value(name, float(one[name]) if np.ndim(one[name]) == 0
+                            and analysis._is_numeric(one[name]) else value))
+    return ", ".join(parts)
+
+
+def save(fig, path, formats=FORMATS) -> list[Path]:
+    """Write ``fig`` as ``path`` with each suffix in ``formats``; returns the paths."""
+    path = Path(path)
+    if path.suffix.lower() in (".png", ".svg", ".pdf"):
+        path = path.with_suffix("")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    out = []
+    for fmt in formats:
+        p = path.with_name(path.name + "." + fmt)
+        fig.savefig(p, dpi=150, bbox_inches="tight")
+        out.append(p)
+    return out
+
+
+def _finish(fig, path):
+    if path is not None:
+        save(fig, path)
+    return fig
+
+
+def _fit_line(ax, x, y, fit, color, label_prefix, scale_x=1.0):
+    xs = np.linspace(np.nanmin(x), np.nanmax(x), 50)
+    ys = float(fit.intercept) + float(fit.slope) * xs
+    ax.plot(xs * scale_x, ys, "--", color=color, lw=1.2,
+            label=f"{label_prefix}fit, $R^2$ = {float(fit.r2):.3f}")
+
+
+def _annotate_points(ax, x, y, names):
+    for xi, yi, name in zip(x, y, names):
+        if np.isfinite(xi) and np.isfinite(yi):
+            ax.annotate(str(name), (xi, yi), textcoords="offset points", xytext=(4, 4),
+                        fontsize=8)
+
+
+def crr_mpd(ds, sel=None, *, measured=None, measured_label="measured Crr", path=None):
+    """Crr against MPD with the least-squares line and its R^2 (paper Figure 6).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep result.
+    sel : dict, optional
+        The cell (see :func:`default_cell`).
+    measured : dict, optional
+        Measured Crr per profile or surface; adds a panel of measured Crr against MPD
+        (paper Figure 7).
+    measured_label : str
+        Name of the measured values in labels (e.g. ``"Crr_WS"``).
+    path : str or Path, optional
+        Write ``path.png`` and ``path.svg``.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    cell = default_cell(ds, sel)
+    one = _select(ds, cell)
+    panels = 2 if measured is not None else 1
+    fig, axes = plt.subplots(1, panels, figsize=(5.2 * panels, 4.2), squeeze=False)
+    ax = axes[0, 0]
+    mpd = one["mpd"].values
+    crr = one["crr"].values
+    fit = analysis.texture_regression(one)
+    ax.plot(mpd * 1e3, crr, "o", color="C0", label="model (RRM)")
+    _annotate_points(ax, mpd * 1e3, crr, one["profile"].values)
+    if np.isfinite(fit.r2):
+        _fit_line(ax, mpd, crr, fit, "C0", "", scale_x=1e3)
+    ax.set_xlabel("MPD [mm]")
+    ax.set_ylabel("Crr, model")
+    ax.set_title("Model Crr against MPD", fontsize=10)
+    ax.margins(0.12)
+    ax.legend(fontsize=8, loc="upper left")
+    if measured is not None:
+        ax2 = axes[0, 1]
+        mpd_b, meas, by = analysis._aligned(one, measured, "mpd", None)
+        x = mpd_b.values
+        fit2 = analysis.regress(meas, {"mpd": mpd_b}, dim=by, response="measured")
+        ax2.plot(x * 1e3, meas.values, "s", color="C1", label=measured_label)
+        _annotate_points(ax2, x * 1e3, meas.values, meas[by].values)
+        if np.isfinite(fit2.r2):
+            _fit_line(ax2, x, meas.values, fit2, "C1", "", scale_x=1e3)
+        ax2.set_xlabel("MPD [mm]")
+        ax2.set_ylabel(measured_label)
+        ax2.set_title(f"{measured_label} against MPD", fontsize=10)
+        ax2.margins(0.12)
+        ax2.legend(fontsize=8, loc="upper left")
+    for a in axes.ravel():
+        a.grid(alpha=0.3)
+    fig.suptitle(_title_of(ds, cell), fontsize=9)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def crr_measured(ds, measured, sel=None, *, measured_label="measured Crr", path=None):
+    """Model Crr against measured Crr, with the fit line, R^2 and a 1:1 line (Figure 5)."""
+    cell = default_cell(ds, sel)
+    one = _select(ds, cell)
+    c = analysis.correlate(one, measured)
+    fig, ax = plt.subplots(figsize=(5.4, 4.4))
+    x, y = c.measured.values, c.model.values
+    ax.plot(x, y, "o", color="C0", label=f"model against {measured_label}")
+    _annotate_points(ax, x, y, c.measured[c.by].values)
+    xs = np.linspace(np.nanmin(x), np.nanmax(x), 50)
+    ax.plot(xs, float(c.intercept) + float(c.slope) * xs, "--", color="C0", lw=1.2,
+            label=f"fit, $R^2$ = {float(c.r2):.3f}")
+    lo = min(np.nanmin(x), np.nanmin(y))
+    hi = max(np.nanmax(x), np.nanmax(y))
+    ax.plot([lo, hi], [lo, hi], ":", color="0.5", lw=1, label="1:1")
+    ax.set_xlabel(measured_label)
+    ax.set_ylabel("Crr, model")
+    ax.set_title(_title_of(ds, cell), fontsize=9)
+    ax.margins(0.12)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def crr_parameters(ds, sel=None, *, parameters=None, path=None):
+    """Crr against each swept parameter, one line per profile, the others at the cell.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A grid result.
+    sel : dict, optional
+        Values of the parameters held fixed in each panel (default: middle of the axis).
+    parameters : sequence of str, optional
+        Default: every numeric swept dim with >= 2 values.
+    path : str or Path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    crr = ds["crr"]
+    if "point" in crr.dims:
+        raise RRMError("crr-params needs a grid result; a points sweep has no axes.")
+    if parameters is None:
+        parameters = [d for d in analysis.parameter_dims(crr)
+                      if analysis._is_numeric(crr[d]) and crr.sizes[d] > 1]
+    if not parameters:
+        raise RRMError("the result has no swept numeric parameter with >= 2 values.")
+    cell = default_cell(ds, sel)
+    n = len(parameters)
+    cols = min(n, 3)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
+    for ax, p in zip(axes.ravel(), parameters):
+        others = {k: v for k, v in cell.items() if k != p}
+        line = analysis.select_cell(crr, others)
+        x = line[p].values.astype(float)
+        for name in line["profile"].values:
+            ax.plot(x, line.sel(profile=name).values, "o-", ms=3, lw=1.2, label=str(name))
+        if np.all(x > 0) and analysis._axis_transform(x) == "log":
+            ax.set_xscale("log")
+        elif np.all(x >= 0) and x.max() / max(x[x > 0].min(), 1e-300) >= 100:
+            ax.set_xscale("symlog", linthresh=float(x[x > 0].min()))
+        else:
+            ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
+        ax.set_xlabel(_label(p))
+        ax.set_ylabel("Crr")
+        ax.set_title(_title_of(ds, others), fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+    for ax in axes.ravel()[n:]:
+        ax.set_visible(False)
+    handles, labels = axes.ravel()[0].get_legend_handles_labels()
+    fig.legend(handles, labels, title="profile", loc="center left",
+               bbox_to_anchor=(1.0, 0.5), fontsize=8)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def _profile_choice(ds, profile):
+    names = [str(p) for p in ds["profile"].values]
+    if profile is None:
+        return names[-1]
+    if str(profile) not in names:
+        raise RRMError(f"profile {profile!r} is not in the result; profiles: {', '.join(names)}.")
+    return str(profile)
+
+
+def contact(ds, profile=None, sel=None, *, step=None, path=None):
+    """The profile, its contact window and the pressure under the tire at one step.
+
+    The cell is re-simulated (:func:`rrm_fast.simulate.contact_forces`, the numpy
+    reference) from the heights ``z`` stored in the result.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep result holding ``z`` and ``dx``.
+    profile : str, optional
+        Default: the last profile.
+    sel : dict, optional
+        The cell.
+    step : int, optional
+        Time step; default the middle of the profile.
+    path : str or Path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .simulate import contact_forces
+
+    profile = _profile_choice(ds, profile)
+    cell = default_cell(ds, sel)
+    cell.pop("mu_loc", None)
+    z, dx = analysis.profile_heights(ds, profile)
+    kwargs = analysis.cell_parameters(_point(ds, cell), _no_point(cell))
+    ka = int(_half_slots(ds, profile, cell, z, dx, kwargs))
+    n_steps = z.size - 2 * ka - 2
+    step = n_steps // 2 if step is None else int(step)
+    out = contact_forces(z, dx, step, **kwargs)
+    x_mm = np.arange(z.size) * dx * 1e3
+    xw = out["x"] * 1e3
+    fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.0),
+                             gridspec_kw={"height_ratios": [1.0, 1.4, 1.2]})
+    ax = axes[0]
+    ax.plot(x_mm, z * 1e3, lw=0.6, color="0.3")
+    ax.axvspan(xw[0], xw[-1], color="C1", alpha=0.3, label="contact window")
+    ax.set_xlabel("x along the profile [mm]")
+    ax.set_ylabel("z [mm]")
+    ax.set_title(f"profile {profile}: {z.size * dx * 1e3:.0f} mm, tire at step {step}",
+                 fontsize=9)
+    ax.legend(fontsize=8, loc="upper right")
+    ax = axes[1]
+    ax.plot(xw, out["road"] * 1e3, color="0.2", lw=1.0, label="road z")
+    # The tread's undeformed surface in road heights is h_k - delta: slot k is
+    # compressed by the road wherever z is above it (MODEL.md step 2, g_k > w_free).
+    ax.plot(xw, out["tire"] * 1e3, color="C0", lw=1.2, label="undeformed tread surface")
+    touching = out["force"] > 0
+    ax.fill_between(xw, out["tire"] * 1e3, out["road"] * 1e3, where=touching,
+                    color="C1", alpha=0.5, step="mid", label="in contact (F > 0)")
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("height [mm]")
+    ax.set_title("contact window: road and tread", fontsize=9)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.22), ncol=3)
+    ax = axes[2]
+    ax.fill_between(xw, out["pressure"] / 1e6, step="mid", color="C3", alpha=0.6)
+    ax.plot(xw, out["pressure"] / 1e6, drawstyle="steps-mid", color="C3", lw=0.8)
+    ax.set_xlabel("x [mm]")
+    ax.set_ylabel("pressure [MPa]")
+    frac = touching.mean()
+    ax.set_title(f"pressure under the tire ({frac:.0%} of the slots in contact, "
+                 f"sum F = {out['force'].sum():.1f} N)", fontsize=9)
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.suptitle(_title_of(ds, cell), fontsize=9)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+def _point(ds, cell):
+    return ds.isel(point=int(cell["point"])) if "point" in cell else ds
+
+
+def _no_point(cell):
+    return {k: v for k, v in cell.items() if k != "point"}
+
+
+def _half_slots(ds, profile, cell, z, dx, kwargs):
+    """k_a of the cell: from the result if stored, else from step 1."""
+    if "half_slots" in ds:
+        one = _select(ds, {k: v for k, v in cell.items() if k != "mu_loc"})
+        hs = one["half_slots"]
+        if "profile" in hs.dims:
+            hs = hs.sel(profile=profile)
+        if hs.ndim == 0:
+            return int(hs)
+    from .simulate import prepare
+
+    return prepare(z, dx, **kwargs).window.half_slots
+
+
+def crr_series(ds, profile=None, sel=None, *, path=None):
+    """Crr_n at each step along the profile, with the warm-up and the mean (re-simulated).
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep result holding ``z`` and ``dx``.
+    profile : str, optional
+        Default: the last profile.
+    sel : dict, optional
+        The cell; ``mu_loc`` unset plots every mu_loc of the result.
+    path : str or Path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    profile = _profile_choice(ds, profile)
+    cell = default_cell(ds, sel)
+    if sel is None or "mu_loc" not in sel:
+        cell.pop("mu_loc", None)
+    out = analysis.simulate_cell(_point(ds, cell), profile, _no_point(cell), timeseries=True)
+    z, dx = analysis.profile_heights(ds, profile)
+    x_mm = out["x"].values * 1e3
+    n_warm = int(out.attrs["n_warm"])
+    fig, axes = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True,
+                             gridspec_kw={"height_ratios": [2.0, 1.0]})
+    ax = axes[0]
+    for i, mu in enumerate(np.atleast_1d(out["mu_loc"].values)):
+        series = out["crr_t"].isel(mu_loc=i).values
+        mean = float(np.atleast_1d(out["crr"].values)[i])
+        ax.plot(x_mm, series, lw=0.6, color=f"C{i}", alpha=0.8,
+                label=rf"$\mu_{{loc}}$ = {mu:.3g}: Crr = {mean:.4g}")
+        ax.hlines(mean, x_mm[n_warm], x_mm[-1], colors=f"C{i}", linestyles="--", lw=1.2)
+    ax.axvspan(x_mm[0], x_mm[n_warm], color="0.85", label=f"warm-up ({n_warm} steps, "
+               "discarded)")
+    ax.set_ylabel("Crr$_n$")
+    ax.set_title(f"profile {profile}: {_title_of(ds, cell)}", fontsize=9)
+    ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.07), ncol=2)
+    ax = axes[1]
+    ax.plot(np.arange(z.size) * dx * 1e3, z * 1e3, lw=0.6, color="0.3")
+    ax.set_xlabel("tire-centre position x [mm]")
+    ax.set_ylabel("road z [mm]")
+    for a in axes:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+# name on the command line -> plot function
+PLOTS = {
+    "crr-mpd": crr_mpd,
+    "crr-measured": crr_measured,
+    "crr-params": crr_parameters,
+    "contact": contact,
+    "crr-t": crr_series,
+}
