@@ -1,0 +1,125 @@
+"""Command line of the sweep: ``python -m rrm_fast.sweep CONFIG [options]``.
+
+Exit codes: 0 every cell ran; 1 the file was written but some cells failed (the summary
+says how many and why); 2 bad input (one paragraph on stderr, no traceback, nothing
+computed); 130 interrupted (finished tasks are kept; rerun to resume).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import textwrap
+
+EPILOG = """\
+schedulers:
+  local              an embedded dask LocalCluster on this machine (default): one worker
+                     process per core (or --workers N), one thread each, NUMBA_NUM_THREADS=1
+  synchronous        every task in this process, in order (debugging)
+  tcp://HOST:PORT    an existing dask cluster (dask scheduler + dask worker processes with
+                     rrm_fast installed); tasks carry the profile heights, no shared disk
+
+checkpoints:
+  finished tasks are saved in OUTPUT.parts/ as they arrive; rerunning the same command
+  after a crash, Ctrl-C or kill computes only the missing cells. A checkpoint of another
+  config, other profiles or another rrm_fast version is refused unless --fresh.
+
+exit status: 0 all cells ran; 1 written, some cells failed; 2 bad input; 130 interrupted.
+
+open the result:
+  python -c "import xarray as xr; print(xr.open_dataset('out/grid.nc').crr)"
+"""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from rrm_fast import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="python -m rrm_fast.sweep",
+        description="Run a parameter sweep of the Rolling Resistance Model: every cell of "
+                    "the grid that CONFIG describes (profiles x parameter axes) goes through "
+                    "the kernel on a dask scheduler, and one NetCDF file holds the Crr field.",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("config", help="the sweep configuration (YAML); paths in it are "
+                                       "relative to its directory (see docs/sweep.md)")
+    parser.add_argument("--output", "-o", metavar="PATH",
+                        help="NetCDF file to write (overrides 'output:' of the config; "
+                             "relative to the current directory)")
+    parser.add_argument("--scheduler", metavar="WHERE",
+                        help="'local' (default), 'synchronous' or tcp://HOST:PORT of a "
+                             "running dask scheduler (overrides execution.scheduler)")
+    parser.add_argument("--workers", "-w", type=int, metavar="N",
+                        help="worker processes of the local cluster (default: one per core)")
+    parser.add_argument("--connect-timeout", type=float, metavar="SECONDS",
+                        help="how long to wait for a tcp:// scheduler (default 10)")
+    parser.add_argument("--fresh", action="store_true",
+                        help="discard any checkpoint of this output and start over")
+    parser.add_argument("--dry-run", action="store_true",
+                        help="validate everything, print the grid size, task count, "
+                             "element-steps and estimated run time; compute nothing")
+    parser.add_argument("--csv", metavar="PATH",
+                        help="also write the result as CSV, one row per cell and mu_loc")
+    parser.add_argument("--no-profiles", action="store_true",
+                        help="do not store the cleaned heights z(profile, sample) in the "
+                             "file (smaller file; cells can then not be redrawn from it)")
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="no progress bar and no messages; errors and failed cells "
+                             "are still reported")
+    parser.add_argument("--version", action="version",
+                        version=f"rrm_fast {__version__} (python -m rrm_fast.sweep)")
+    return parser
+
+
+def _paragraph(text: str) -> str:
+    return textwrap.fill(" ".join(str(text).split()), width=88)
+
+
+def main(argv=None) -> int:
+    """Run the command line; returns the exit status (see the module docstring)."""
+    args = build_parser().parse_args(argv)
+    from rrm_fast.errors import RRMError
+
+    from . import store
+    from .run import KeyboardInterruptWithState, execute, plan
+
+    def err(msg):
+        print(msg, file=sys.stderr, flush=True)
+
+    try:
+        p = plan(args.config, scheduler=args.scheduler, workers=args.workers,
+                 output=args.output, store_profiles=False if args.no_profiles else None)
+        if args.connect_timeout is not None:
+            if args.connect_timeout <= 0:
+                raise RRMError(f"--connect-timeout {args.connect_timeout!r}: give a "
+                               "positive number of seconds.")
+            p.config.execution.connect_timeout = args.connect_timeout
+        if args.dry_run:
+            print(p.describe())
+            print("dry run: nothing computed.")
+            return 0
+        outcome = execute(p, fresh=args.fresh, quiet=args.quiet)
+        if args.csv:
+            store.to_csv(outcome.dataset, args.csv)
+    except KeyboardInterruptWithState as exc:
+        err(_paragraph(f"rrm_fast.sweep: {exc}"))
+        return 130
+    except KeyboardInterrupt:
+        err("rrm_fast.sweep: interrupted before computing; nothing to resume.")
+        return 130
+    except RRMError as exc:
+        err(_paragraph(f"rrm_fast.sweep: error: {exc}"))
+        return 2
+    if not args.quiet or outcome.n_failed:
+        err(outcome.summary())
+    path = outcome.path
+    print(f"wrote {path}")
+    if args.csv:
+        print(f"wrote {args.csv}")
+    print(f"open it with: python -c \"import xarray as xr; ds = xr.open_dataset('{path}'); "
+          "print(ds.crr)\"")
+    return 1 if outcome.n_failed else 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

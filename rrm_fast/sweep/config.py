@@ -1,0 +1,589 @@
+"""The sweep configuration: a YAML file, safe-loaded and validated (pydantic v2).
+
+Every model parameter has one home section (``model``, ``tire``, ``rubber``, ``tread``)
+where it takes a fixed value; naming it under ``sweep:`` makes it an axis instead, and
+``points:`` gives a list of parameter points (a ``point`` dimension). Values are SI
+numbers or strings with units (``"15.5 km/h"``), converted with pint and checked against
+the parameter's dimension. Unknown keys are errors with a "did you mean" hint; relative
+paths are relative to the config file. Every problem becomes a
+:class:`rrm_fast.errors.ConfigError` naming the key, the value and the fix.
+"""
+
+from __future__ import annotations
+
+import csv
+import difflib
+import math
+import numbers
+import os
+import typing
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import yaml
+from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError,
+                      ValidationInfo, field_validator, model_validator)
+
+from rrm_fast.errors import ConfigError
+
+__all__ = ["PARAMETERS", "Parameter", "SweepConfig", "load_config", "to_si"]
+
+
+class Parameter(typing.NamedTuple):
+    """A model parameter as the config knows it.
+
+    Attributes
+    ----------
+    section : str
+        Home section of the config (``model``, ``tire``, ``rubber``, ``tread``).
+    unit : str or None
+        SI unit (pint syntax) of its values; None for a categorical parameter.
+    bound : str
+        ``">0"``, ``">=0"`` or ``""`` (categorical).
+    choices : tuple of str
+        Allowed values of a categorical parameter.
+    default : object
+        Value when the config gives none; ``REQUIRED`` if it must be given.
+    nullable : bool
+        Whether ``null`` is allowed (it means "computed", e.g. K_static = K).
+    """
+
+    section: str
+    unit: str | None
+    bound: str
+    choices: tuple = ()
+    default: Any = None
+    nullable: bool = False
+
+
+REQUIRED = "<required>"
+
+# The keyword arguments of rrm_fast.simulate.compute, with their home section.
+PARAMETERS: dict[str, Parameter] = {
+    "kinematics": Parameter("model", None, "", ("patch", "rolling"), "patch"),
+    "geometry": Parameter("model", None, "", ("deformed", "circle"), "deformed"),
+    "mu_loc": Parameter("model", "dimensionless", ">=0", default=REQUIRED),
+    "radius": Parameter("tire", "m", ">0", default=REQUIRED),
+    "width": Parameter("tire", "m", ">0", default=REQUIRED),
+    "load": Parameter("tire", "N", ">0", default=REQUIRED),
+    "speed": Parameter("tire", "m/s", ">0", default=REQUIRED),
+    "K_static": Parameter("tire", "N/m^3", ">0", nullable=True),
+    "contact_length": Parameter("tire", "m", ">0", nullable=True),
+    "K": Parameter("rubber", "N/m^3", ">0", default=REQUIRED),
+    "C": Parameter("rubber", "N*s/m^3", ">=0", default=REQUIRED),
+    "groove_pitch": Parameter("tread", "m", ">0", nullable=True),
+    "groove_width": Parameter("tread", "m", ">=0", default=0.0),
+}
+
+# UDUNITS spelling of each unit, for messages.
+_UDUNITS = {"dimensionless": "1", "m": "m", "N": "N", "m/s": "m s-1", "N/m^3": "N m-3",
+            "N*s/m^3": "N s m-3"}
+
+_UREG = None
+
+
+def _ureg():
+    global _UREG
+    if _UREG is None:
+        import pint
+
+        _UREG = pint.UnitRegistry()
+    return _UREG
+
+
+def to_si(name: str, value: Any, where: str | None = None):
+    """Convert one value of parameter ``name`` to SI (float) or check its category.
+
+    Parameters
+    ----------
+    name : str
+        Parameter name (a key of :data:`PARAMETERS`).
+    value : float, int, str or None
+        An SI number, a string with units (``"15.5 km/h"``), a number in a string
+        (``"1e-3"``: YAML reads exponents without a dot as text), or a category.
+    where : str, optional
+        Where the value sits in the config, for the message (default ``name``).
+
+    Returns
+    -------
+    float, str or None
+        The value in the parameter's SI unit, the category, or None (nullable only).
+
+    Raises
+    ------
+    ValueError
+        Wrong type, wrong dimension, out of bounds or not a known category (pydantic
+        turns it into a located validation error).
+    """
+    p = PARAMETERS[name]
+    where = where or name
+    if value is None:
+        if p.nullable:
+            return None
+        raise ValueError(f"{where} = null is not allowed: give a value"
+                         + (f" [{_UDUNITS[p.unit]}]." if p.unit else "."))
+    if p.unit is None:
+        if not isinstance(value, str) or value not in p.choices:
+            raise ValueError(f"{where} = {value!r} is not one of "
+                             f"{', '.join(map(repr, p.choices))}.")
+        return value
+    si = _UDUNITS[p.unit]
+    if isinstance(value, bool) or isinstance(value, (list, tuple, dict)):
+        raise ValueError(
+            f"{where} = {value!r} is a {type(value).__name__}, not a number [{si}]"
+            + (f"; to vary {name}, name it under sweep: ({name}: [a, b, c])."
+               if isinstance(value, (list, tuple)) else ".")
+        )
+    if isinstance(value, numbers.Real):
+        number = float(value)
+    elif isinstance(value, str):
+        try:
+            number = float(value)
+        except ValueError:
+            number = _parse_quantity(name, value, where, p.unit, si)
+    else:
+        raise ValueError(f"{where} = {value!r} is not a number [{si}] or a string with units.")
+    if not math.isfinite(number):
+        raise ValueError(f"{where} = {value!r} is not finite: give a finite number [{si}].")
+    if p.bound == ">0" and number <= 0.0:
+        raise ValueError(f"{where} = {value!r} is not allowed: {name} must be > 0 [{si}].")
+    if p.bound == ">=0" and number < 0.0:
+        raise ValueError(f"{where} = {value!r} is not allowed: {name} must be >= 0 [{si}].")
+    return number
+
+
+def _parse_quantity(name, text, where, unit, si):
+    import pint
+
+    ureg = _ureg()
+    try:
+        q = ureg.Quantity(text)
+    except Exception as exc:  # pint raises several unrelated types on bad syntax
+        raise ValueError(
+            f"{where} = {text!r} cannot be read as a number with units ({exc}); write e.g. "
+            f"\"3.0e8\" or a quantity like \"15.5 km/h\" (SI unit of {name}: {si})."
+        ) from None
+    try:
+        return float(q.to(unit).magnitude)
+    except pint.DimensionalityError:
+        raise ValueError(
+            f"{where} = {text!r} has the dimension {q.dimensionality} but {name} is in {si} "
+            f"({ureg.Unit(unit).dimensionality}); give a value in {si} or a compatible unit."
+        ) from None
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_default=True)
+
+
+class _Section(_Strict):
+    """A home section: each field is a parameter of :data:`PARAMETERS`."""
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _convert(cls, value, info: ValidationInfo):
+        section = cls.__name__[: -len("Section")].lower()
+        if value is None and PARAMETERS[info.field_name].default is REQUIRED:
+            return None  # reported by SweepConfig._check_complete unless swept
+        return to_si(info.field_name, value, f"{section}.{info.field_name}")
+
+
+def _section(name: str):
+    fields = {k: (Any, Field(default=None if p.default is REQUIRED else p.default))
+              for k, p in PARAMETERS.items() if p.section == name}
+    from pydantic import create_model
+
+    return create_model(name.capitalize() + "Section", __base__=_Section, **fields)
+
+
+ModelSection = _section("model")
+TireSection = _section("tire")
+RubberSection = _section("rubber")
+TreadSection = _section("tread")
+
+# Keys of a profile entry that are passed to rrm_fast.profiles.load_profile.
+CLEANING_KEYS = ("fmt", "units", "sort", "cut_plates", "plate_threshold", "x_range",
+                 "interpolate_dropouts", "max_dropout", "despike", "spike_alpha",
+                 "resample", "detrend")
+
+
+class ProfileEntry(_Strict):
+    """One entry of ``profiles:``: a surrogate, a file, or a set of files (a glob).
+
+    A surrogate takes ``length``, ``dx`` [m] and ``seed``; a file or a set takes ``dx``
+    (resampling spacing [m]) and the cleaning options of ``load_profile``.
+    """
+
+    name: str | None = None
+    set: str | None = None
+    surrogate: str | None = None
+    file: str | None = None
+    files: str | None = None
+    length: float | None = Field(default=None, gt=0)
+    dx: float | None = Field(default=None, gt=0)
+    seed: int | None = None
+    fmt: str | None = None
+    units: str | None = None
+    sort: bool | None = None
+    cut_plates: bool | None = None
+    plate_threshold: float | None = None
+    x_range: tuple[float, float] | None = None
+    interpolate_dropouts: bool | None = None
+    max_dropout: float | None = Field(default=None, ge=0, le=1)
+    despike: bool | None = None
+    spike_alpha: float | None = Field(default=None, gt=0)
+    resample: bool | None = None
+    detrend: bool | None = None
+
+    @field_validator("length", "dx", mode="before")
+    @classmethod
+    def _length(cls, value, info: ValidationInfo):
+        if isinstance(value, str):
+            try:
+                return float(value)
+            except ValueError:
+                return _parse_quantity(info.field_name, value, info.field_name, "m", "m")
+        return value
+
+    @model_validator(mode="after")
+    def _kind(self):
+        kinds = [k for k in ("surrogate", "file", "files") if getattr(self, k) is not None]
+        if len(kinds) != 1:
+            raise ValueError(
+                "a profile entry needs exactly one of 'surrogate' (a name such as E1), "
+                "'file' (a path) or 'files' (a glob, with 'set')"
+                + (f"; it has {', '.join(kinds)}." if kinds else ".")
+            )
+        kind = kinds[0]
+        if kind == "files" and self.set is None:
+            raise ValueError("a profile set with 'files' needs a 'set' name "
+                             "(the coordinate profile_set).")
+        if kind == "files" and self.name is not None:
+            raise ValueError("a profile set names its profiles after the file stems: drop "
+                             "'name' (use 'set' for the set's name).")
+        if kind == "surrogate":
+            extra = [k for k in CLEANING_KEYS if getattr(self, k) is not None]
+            if extra:
+                raise ValueError(f"{', '.join(extra)} apply to profile files, not to a "
+                                 "surrogate; drop them.")
+        elif self.length is not None or self.seed is not None:
+            raise ValueError("'length' and 'seed' apply to surrogates only; use x_range to "
+                             "shorten a file profile.")
+        return self
+
+    @property
+    def kind(self) -> str:
+        return "surrogate" if self.surrogate else ("file" if self.file else "files")
+
+    def cleaning(self) -> dict:
+        """The load_profile keyword arguments this entry sets."""
+        out = {k: getattr(self, k) for k in CLEANING_KEYS if getattr(self, k) is not None}
+        if self.dx is not None:
+            out["dx"] = self.dx
+        return out
+
+
+class Range(_Strict):
+    """An axis given as a range: ``num`` values from ``start`` to ``stop`` (included)."""
+
+    start: Any
+    stop: Any
+    num: int = Field(ge=1)
+    spacing: Literal["linear", "log"] = "linear"
+
+
+class Execution(_Strict):
+    """Where and how the sweep runs (not part of the result's identity)."""
+
+    scheduler: str = "local"
+    workers: int | None = Field(default=None, ge=1)
+    dashboard: bool = False
+    connect_timeout: float = Field(default=10.0, gt=0)
+    task_seconds: float = Field(default=1.0, gt=0)
+
+    @field_validator("scheduler")
+    @classmethod
+    def _scheduler(cls, value):
+        if value in ("local", "synchronous") or "://" in value:
+            return value
+        raise ValueError(f"scheduler = {value!r} is not 'local', 'synchronous' or an address "
+                         "like 'tcp://HOST:PORT'.")
+
+
+class SweepConfig(_Strict):
+    """The validated sweep configuration (see docs/sweep.md, "Configuration reference")."""
+
+    output: str = "grid.nc"
+    store_profiles: bool = True
+    model: ModelSection = Field(default_factory=ModelSection)
+    tire: TireSection = Field(default_factory=TireSection)
+    rubber: RubberSection = Field(default_factory=RubberSection)
+    tread: TreadSection = Field(default_factory=TreadSection)
+    profiles: list[ProfileEntry] = Field(min_length=1)
+    sweep: dict[str, Any] = Field(default_factory=dict)
+    points: list[dict[str, Any]] | str | None = None
+    execution: Execution = Field(default_factory=Execution)
+
+    _base: Path = PrivateAttr(default_factory=Path.cwd)
+    _source: str = PrivateAttr(default="<dict>")
+    _axes: dict = PrivateAttr(default_factory=dict)
+    _points: dict | None = PrivateAttr(default=None)
+
+    @field_validator("sweep", mode="before")
+    @classmethod
+    def _sweep_none(cls, value):
+        return {} if value is None else value
+
+    @model_validator(mode="after")
+    def _axes_and_points(self):
+        axes = {}
+        for name, spec in self.sweep.items():
+            if name not in PARAMETERS:
+                raise ValueError(f"sweep.{name}: {_unknown(name, PARAMETERS, 'parameter')}")
+            axes[name] = _axis_values(name, spec)
+        self._axes = axes
+        if self.points is not None and not isinstance(self.points, str):
+            self._points = _point_columns(self.points, "points", set(axes))
+            self._check_complete()
+        elif self.points is None:
+            self._check_complete()
+        return self
+
+    def _check_complete(self):
+        """Every required parameter has a home value, an axis or a points column."""
+        for name, p in PARAMETERS.items():
+            home = getattr(getattr(self, p.section), name)
+            if p.default is REQUIRED and home is None and name not in self._axes and not (
+                    self._points and name in self._points):
+                raise ValueError(
+                    f"{p.section}.{name} is missing: give it a value in {p.section}: "
+                    f"({name}: ... [{_UDUNITS[p.unit]}]) or vary it under sweep:."
+                )
+
+    # ------------------------------------------------------------------ derived views
+    @property
+    def base_dir(self) -> Path:
+        """Directory relative paths are resolved against (the config file's)."""
+        return self._base
+
+    @property
+    def source(self) -> str:
+        """Where the config came from (its path, or ``<dict>``)."""
+        return self._source
+
+    def path(self, relative: str) -> Path:
+        """``relative`` resolved against :attr:`base_dir` (``~`` expanded)."""
+        p = Path(os.path.expanduser(relative))
+        return Path(os.path.normpath(p if p.is_absolute() else self._base / p))
+
+    @property
+    def output_path(self) -> Path:
+        return self.path(self.output)
+
+    def axes(self) -> dict[str, list]:
+        """Sweep axes in config order: name -> values (SI floats or categories)."""
+        return dict(self._axes)
+
+    def points_table(self) -> dict[str, list] | None:
+        """``points:`` as columns: name -> values (one per point), or None."""
+        if isinstance(self.points, str) and self._points is None:
+            self._points = _read_points_csv(self.path(self.points), set(self._axes))
+        return self._points
+
+    def fixed(self) -> dict[str, Any]:
+        """Every parameter not swept and not in points, with its home value."""
+        varied = set(self._axes) | set(self.points_table() or {})
+        return {name: getattr(getattr(self, p.section), name)
+                for name, p in PARAMETERS.items() if name not in varied}
+
+    def resolved(self) -> dict:
+        """The config with every value in SI, axes expanded: what the result records."""
+        out = self.model_dump(mode="json", exclude={"sweep", "points", "profiles"})
+        out["profiles"] = [e.model_dump(mode="json", exclude_none=True) for e in self.profiles]
+        out["sweep"] = {k: list(v) for k, v in self._axes.items()}
+        table = self.points_table()
+        if table is not None:
+            out["points"] = [dict(zip(table, row)) for row in zip(*table.values())]
+        return out
+
+
+def _unknown(key, allowed, what="key"):
+    close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
+    hint = f"did you mean {close[0]!r}? " if close else ""
+    return (f"unknown {what} {key!r}: {hint}allowed: {', '.join(map(str, allowed))}.")
+
+
+def _axis_values(name, spec):
+    where = f"sweep.{name}"
+    if isinstance(spec, dict):
+        try:
+            r = Range(**spec)
+        except ValidationError as exc:
+            raise ValueError(f"{where}: a range is {{start, stop, num, spacing: linear|log}}; "
+                             + "; ".join(_describe(e, Range) for e in exc.errors())) from None
+        start = to_si(name, r.start, f"{where}.start")
+        stop = to_si(name, r.stop, f"{where}.stop")
+        if PARAMETERS[name].unit is None:
+            raise ValueError(f"{where}: {name} is categorical; list its values instead.")
+        if r.spacing == "log":
+            if start <= 0 or stop <= 0:
+                raise ValueError(f"{where}: a log range needs start and stop > 0, "
+                                 f"got {start!r} and {stop!r}.")
+            values = np.geomspace(start, stop, r.num)
+        else:
+            values = np.linspace(start, stop, r.num)
+        return [to_si(name, float(v), where) for v in values]
+    if isinstance(spec, (list, tuple)):
+        if len(spec) == 0:
+            raise ValueError(f"{where} is an empty axis: give at least one value, or remove "
+                             f"it to use the fixed {PARAMETERS[name].section}.{name}.")
+        values = [to_si(name, v, f"{where}[{i}]") for i, v in enumerate(spec)]
+        if len(set(values)) != len(values):
+            raise ValueError(f"{where} repeats a value ({spec!r}): each axis value must be "
+                             "unique, or xarray cannot select it.")
+        return values
+    raise ValueError(
+        f"{where} = {spec!r}: an axis is a list of values ([a, b, c]) or a range "
+        f"({{start, stop, num}}); to fix {name}, set it in {PARAMETERS[name].section}: instead."
+    )
+
+
+def _point_columns(rows, where, axis_names):
+    if len(rows) == 0:
+        raise ValueError(f"{where} is empty: give at least one point.")
+    keys = list(rows[0])
+    for name in keys:
+        if name not in PARAMETERS:
+            raise ValueError(f"{where}[0]: {_unknown(name, PARAMETERS, 'parameter')}")
+        if name in axis_names:
+            raise ValueError(f"{where}: {name} is both a sweep axis and in points; keep one.")
+    columns = {k: [] for k in keys}
+    for i, row in enumerate(rows):
+        if list(row) != keys and set(row) != set(keys):
+            raise ValueError(f"{where}[{i}] has keys {sorted(row)} but the first point has "
+                             f"{sorted(keys)}: every point must set the same parameters.")
+        for k in keys:
+            columns[k].append(to_si(k, row[k], f"{where}[{i}].{k}"))
+    return columns
+
+
+def _read_points_csv(path, axis_names):
+    if not path.is_file():
+        raise ConfigError(f"points: the CSV file {str(path)!r} does not exist; give a path "
+                          "relative to the config file.")
+    with open(path, newline="") as f:
+        rows = [{k.strip(): (v.strip() if isinstance(v, str) else v) for k, v in r.items()}
+                for r in csv.DictReader(f)]
+    try:
+        return _point_columns(rows, f"points ({path.name})", axis_names)
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _model_at(model, loc):
+    """The pydantic model class that owns the location ``loc`` (for key hints)."""
+    for part in loc:
+        if isinstance(part, int):
+            continue
+        field = getattr(model, "model_fields", {}).get(part)
+        if field is None:
+            return model
+        ann = field.annotation
+        candidates = [ann, *typing.get_args(ann)]
+        for arg in list(candidates):
+            candidates.extend(typing.get_args(arg))
+        nxt = next((c for c in candidates if isinstance(c, type) and issubclass(c, BaseModel)),
+                   None)
+        if nxt is None:
+            return model
+        model = nxt
+    return model
+
+
+def _describe(err, root):
+    loc = tuple(err.get("loc", ()))
+    where = ".".join(str(p) if not isinstance(p, int) else f"[{p}]" for p in loc)
+    where = where.replace(".[", "[")
+    if err["type"] == "extra_forbidden":
+        owner = _model_at(root, loc[:-1])
+        allowed = list(getattr(owner, "model_fields", {}))
+        return f"{where}: {_unknown(loc[-1], allowed)}"
+    msg = err["msg"]
+    if msg.startswith("Value error, "):
+        msg = msg[len("Value error, "):]
+    if err["type"] == "missing":
+        return f"{where}: required key is missing."
+    if err["type"] in ("model_type", "dict_type") and loc:
+        return f"{where}: expected a mapping (key: value), got {err.get('input')!r}."
+    if where and not msg.startswith(where.split("[")[0]) and not msg.startswith(where):
+        return f"{where}: {msg} (got {err.get('input')!r})" if "input" in err and \
+            err["type"] not in ("value_error",) else f"{where}: {msg}"
+    return msg
+
+
+def load_config(source, *, base_dir=None) -> SweepConfig:
+    """Read and validate a sweep configuration.
+
+    Parameters
+    ----------
+    source : str, os.PathLike, dict or SweepConfig
+        A YAML file, an already-parsed mapping, or a config (returned as is).
+    base_dir : str or os.PathLike, optional
+        Directory for relative paths of a dict config (default: the current directory;
+        for a file, the file's directory).
+
+    Returns
+    -------
+    SweepConfig
+
+    Raises
+    ------
+    rrm_fast.errors.ConfigError
+        Unreadable file, YAML syntax error (with its line), unknown key (with a "did you
+        mean" hint), wrong type or value (naming the key and the fix).
+    """
+    if isinstance(source, SweepConfig):
+        return source
+    label = "<dict>"
+    if isinstance(source, (str, os.PathLike)):
+        path = Path(source)
+        label = str(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise ConfigError(f"cannot read the config file {label!r}: {exc.strerror}. "
+                              "Give the path of a YAML sweep configuration.") from None
+        try:
+            data = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            mark = getattr(exc, "problem_mark", None)
+            line = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+            problem = getattr(exc, "problem", None) or str(exc)
+            raise ConfigError(f"{label}: YAML syntax error{line}: {problem}. Check the "
+                              "indentation and quoting around that line.") from None
+        base = path.resolve().parent if base_dir is None else Path(base_dir)
+    elif isinstance(source, dict):
+        data = source
+        base = Path(base_dir) if base_dir is not None else Path.cwd()
+    else:
+        raise ConfigError(f"config = {source!r}: give a path to a YAML file, a dict or a "
+                          "SweepConfig.")
+    if not isinstance(data, dict):
+        raise ConfigError(f"{label}: the config must be a mapping of sections (output, "
+                          f"tire, rubber, profiles, sweep, ...), got {type(data).__name__}.")
+    try:
+        config = SweepConfig.model_validate(data)
+    except ValidationError as exc:
+        problems = [_describe(e, SweepConfig) for e in exc.errors()]
+        raise ConfigError(f"{label}: invalid config: " + " ".join(
+            p if p.endswith(".") else p + "." for p in problems)) from None
+    config._base = base
+    config._source = label
+    if isinstance(config.points, str):
+        config.points_table()
+        try:
+            config._check_complete()
+        except ValueError as exc:
+            raise ConfigError(f"{label}: invalid config: {exc}") from None
+    return config

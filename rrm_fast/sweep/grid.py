@@ -1,0 +1,345 @@
+"""The grid of a sweep: its profiles, axes and cells, and the tasks that batch the cells.
+
+A *cell* is one kernel call: one profile and one value of every parameter except
+``mu_loc``, which the kernel evaluates for all its values in the same pass. Cells are
+numbered in C order over the grid dims ``(profile, *axes)``; a *task* is a run of
+consecutive cells of one profile, batched until its estimated cost reaches a target, and
+carries the profile heights themselves (no file paths), so a worker on another machine
+needs no shared disk. :func:`compute_cells` is what a worker runs; it imports the
+physics only.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import glob
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from rrm_fast import metadata
+from rrm_fast.errors import ConfigError, ProfileError, RRMError
+
+__all__ = ["THROUGHPUT", "Axis", "Grid", "SweepProfile", "Task", "build_grid",
+           "compute_cells", "estimate_costs", "make_tasks", "resolve_profiles"]
+
+# Element-steps per second of one kernel call on one core (steps x window slots, three
+# mu_loc values, WS cone, a CAPTIF profile, on a 2-core x86 VM); the fallback when the
+# plan cannot time a probe cell.
+THROUGHPUT = 5e8
+
+# Scalar results over cells (without mu_loc) and over (cell, mu_loc).
+CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
+CELL_INTS = ("half_slots", "n_avg")
+MU_FLOATS = ("crr", "crr_std")
+
+
+@dataclass(frozen=True)
+class SweepProfile:
+    """A resolved profile of the sweep and the set it belongs to."""
+
+    profile: object  # rrm_fast.profiles.Profile
+    set: str
+
+
+@dataclass(frozen=True)
+class Axis:
+    """One grid dimension: ``dim`` and the values of each parameter along it.
+
+    A sweep axis has one parameter named like the dim; the ``point`` axis of
+    ``points:`` has one column per parameter.
+    """
+
+    dim: str
+    params: dict
+
+    def __len__(self):
+        return len(next(iter(self.params.values())))
+
+
+@dataclass(frozen=True)
+class Task:
+    """A batch of consecutive cells of one profile."""
+
+    task_id: int
+    profile: int
+    cells: np.ndarray
+    cost: float
+
+
+@dataclass
+class Grid:
+    """Profiles x axes; ``mu_loc`` is an axis of the kernel call, not of the cells.
+
+    Attributes
+    ----------
+    profiles : list of SweepProfile
+    axes : list of Axis
+        The cell axes in config order (sweep axes, then ``point``), without mu_loc.
+    mu : list of float or None
+        The mu_loc axis [1] when swept; None when fixed or a points column.
+    fixed : dict
+        Parameters neither swept nor in points: name -> SI value (None: computed).
+    """
+
+    profiles: list
+    axes: list
+    mu: list | None
+    fixed: dict
+
+    @property
+    def dims(self) -> tuple:
+        """Dims of the per-cell results, ``("profile", *axes)``."""
+        return ("profile",) + tuple(a.dim for a in self.axes)
+
+    @property
+    def shape(self) -> tuple:
+        return (len(self.profiles),) + tuple(len(a) for a in self.axes)
+
+    @property
+    def n_cells(self) -> int:
+        return math.prod(self.shape)
+
+    @property
+    def n_mu(self) -> int:
+        return len(self.mu) if self.mu is not None else 1
+
+    def cell(self, index: int) -> tuple[int, dict]:
+        """Profile index and the :func:`rrm_fast.simulate.compute` keywords of a cell."""
+        idx = np.unravel_index(index, self.shape)
+        params = dict(self.fixed)
+        for axis, i in zip(self.axes, idx[1:]):
+            for name, values in axis.params.items():
+                params[name] = values[i]
+        mu = params.get("mu_loc")
+        params["mu_loc"] = list(self.mu) if self.mu is not None else [mu]
+        return int(idx[0]), params
+
+
+def resolve_profiles(config) -> list[SweepProfile]:
+    """Load or synthesize every profile of ``config.profiles``, in order.
+
+    Parameters
+    ----------
+    config : SweepConfig
+
+    Returns
+    -------
+    list of SweepProfile
+        One per surrogate or file entry, one per matching file of a set (sorted by path).
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+        A missing, unreadable or uncleanable file, an unknown surrogate.
+    rrm_fast.errors.ConfigError
+        A set whose glob matches nothing, or two profiles with the same name.
+    """
+    from rrm_fast.profiles import load_profile, surrogate
+
+    out = []
+    for i, entry in enumerate(config.profiles):
+        where = f"profiles[{i}]"
+        if entry.kind == "surrogate":
+            kwargs = {k: v for k, v in (("length", entry.length), ("dx", entry.dx),
+                                        ("seed", entry.seed)) if v is not None}
+            p = surrogate(entry.surrogate, **kwargs)
+            name = entry.name or entry.surrogate
+            if p.name != name:
+                p = dataclasses.replace(p, name=name)
+            out.append(SweepProfile(p, entry.set or name))
+        elif entry.kind == "file":
+            path = config.path(entry.file)
+            if not path.exists():
+                raise ProfileError(
+                    f"{where}: the profile file {str(path)!r} does not exist (paths are "
+                    f"relative to the config file, {str(config.base_dir)!r}); fix 'file'."
+                )
+            p = load_profile(path, name=entry.name, **entry.cleaning())
+            out.append(SweepProfile(p, entry.set or p.name))
+        else:
+            pattern = str(config.path(entry.files))
+            paths = sorted(glob.glob(pattern))
+            if not paths:
+                raise ConfigError(
+                    f"{where}: the set {entry.set!r} matches no file ({pattern!r}); fix "
+                    "'files' (a glob relative to the config file)."
+                )
+            for path in paths:
+                out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set))
+    seen = {}
+    for sp in out:
+        if sp.profile.name in seen:
+            raise ConfigError(
+                f"two profiles are named {sp.profile.name!r} ({seen[sp.profile.name]} and "
+                f"{sp.profile.source or sp.set}): give one a 'name' so the profile "
+                "coordinate is unique."
+            )
+        seen[sp.profile.name] = sp.profile.source or sp.set
+    return out
+
+
+def build_grid(config, profiles) -> Grid:
+    """The grid of ``config`` over the resolved ``profiles``."""
+    axes_cfg = config.axes()
+    mu = axes_cfg.pop("mu_loc", None)
+    axes = [Axis(name, {name: values}) for name, values in axes_cfg.items()]
+    table = config.points_table()
+    if table is not None:
+        axes.append(Axis("point", {k: list(v) for k, v in table.items()}))
+    return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=config.fixed())
+
+
+def estimate_costs(grid: Grid) -> tuple[np.ndarray, dict]:
+    """Element-steps (steps x window slots) of every cell, from ``prepare``.
+
+    Returns
+    -------
+    costs : numpy.ndarray
+        Per cell [1]; 0 where ``prepare`` rejects the cell (it will fail fast).
+    invalid : dict
+        Cell index -> the error message of the cells ``prepare`` rejects.
+    """
+    from rrm_fast.simulate import prepare
+
+    costs = np.zeros(grid.n_cells)
+    invalid = {}
+    cache = {}
+    for index in range(grid.n_cells):
+        p, params = grid.cell(index)
+        key = (p, tuple(sorted((k, str(v)) for k, v in params.items()
+                               if k not in ("mu_loc", "kinematics"))))
+        if key not in cache:
+            prof = grid.profiles[p].profile
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    s = prepare(prof.z, prof.dx, **params)
+                n_steps = s.z.size - 2 * s.window.half_slots - 2
+                cache[key] = (float(n_steps) * s.window.n_slots, None)
+            except RRMError as exc:
+                cache[key] = (0.0, f"{type(exc).__name__}: {exc}")
+        costs[index], err = cache[key]
+        if err is not None:
+            invalid[index] = err
+    return costs, invalid
+
+
+def make_tasks(grid: Grid, cells, costs, target: float) -> list[Task]:
+    """Batch ``cells`` (sorted flat indices) into tasks of about ``target`` element-steps.
+
+    A task holds consecutive cells of one profile; a cell costing more than ``target``
+    is a task alone. Task ids number the tasks of this call from 0.
+    """
+    tasks = []
+    per_profile = math.prod(grid.shape[1:])
+    current, cost, prof = [], 0.0, None
+    # failing cells still cost a round trip; count them as a small fixed amount
+    floor = 0.01 * target
+
+    def flush():
+        if current:
+            tasks.append(Task(len(tasks), prof, np.array(current, dtype=np.int64), cost))
+
+    for c in cells:
+        p = int(c) // per_profile
+        c_cost = max(float(costs[c]), floor)
+        if current and (p != prof or cost + c_cost > target):
+            flush()
+            current, cost = [], 0.0
+        prof = p
+        current.append(int(c))
+        cost += c_cost
+    flush()
+    return tasks
+
+
+def warm_up() -> float:
+    """Compile (or load from the numba cache) the kernel in this process; seconds taken."""
+    import time
+
+    from rrm_fast.simulate import compute
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        compute(np.zeros(64), 1e-3, radius=0.3, width=0.1, load=100.0, speed=1.0, K=1e8,
+                C=0.0, mu_loc=[0.0], contact_length=6e-3)
+    return time.perf_counter() - t0
+
+
+def compute_cells(z, dx, params_list, cells) -> dict:
+    """Run :func:`rrm_fast.simulate.compute` on each cell of a task (a worker's job).
+
+    Parameters
+    ----------
+    z : numpy.ndarray
+        Profile heights [m].
+    dx : float
+        Profile spacing [m].
+    params_list : list of dict
+        The compute keywords of each cell (``mu_loc`` a list).
+    cells : numpy.ndarray of int
+        The flat indices of the cells, returned with the results.
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        ``cells``; ``crr``, ``crr_std``, ``locked_steps``, ``status`` over (cell, mu_loc);
+        ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``
+        and ``error`` (text, empty when the cell ran) over cells; ``warning`` (text of the
+        first RRMWarning per cell); ``seconds`` (compute time of the task [s]).
+        A cell that raises has status failed (2), NaN floats, -1 integers.
+    """
+    import time
+
+    from rrm_fast.simulate import compute
+
+    t0 = time.perf_counter()
+    n = len(params_list)
+    n_mu = len(params_list[0]["mu_loc"]) if n else 0
+    out = {k: np.full((n, n_mu), np.nan) for k in MU_FLOATS}
+    out["locked_steps"] = np.full((n, n_mu), -1, dtype=np.int64)
+    out["status"] = np.full((n, n_mu), metadata.STATUS_FAILED, dtype=np.int8)
+    out.update({k: np.full(n, np.nan) for k in CELL_FLOATS})
+    out.update({k: np.full(n, -1, dtype=np.int64) for k in CELL_INTS})
+    errors, warns = [""] * n, [""] * n
+    for i, params in enumerate(params_list):
+        try:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                r = compute(z, dx, **params)
+            if caught:
+                warns[i] = str(caught[0].message)
+        except Exception as exc:  # any failure is the cell's, recorded, never fatal
+            errors[i] = f"{type(exc).__name__}: {exc}"
+            continue
+        for k in MU_FLOATS + ("locked_steps", "status"):
+            out[k][i] = getattr(r, k)
+        for k in CELL_FLOATS + CELL_INTS:
+            out[k][i] = getattr(r, k)
+    out["error"] = np.array(errors, dtype=str)
+    out["warning"] = np.array(warns, dtype=str)
+    out["cells"] = np.asarray(cells, dtype=np.int64)
+    out["seconds"] = np.array(time.perf_counter() - t0)
+    return out
+
+
+def profile_length_check(grid: Grid, invalid: dict) -> None:
+    """Raise if a profile is rejected by ``prepare`` for every one of its cells.
+
+    A profile that no cell can use (too short for the tire, usually) is bad input, not a
+    failed cell: the sweep stops before computing, naming the profile and the reason.
+    """
+    per_profile = math.prod(grid.shape[1:])
+    for p, sp in enumerate(grid.profiles):
+        first = p * per_profile
+        msgs = [invalid.get(c) for c in range(first, first + per_profile)]
+        if all(m is not None and m.startswith("ProfileError") for m in msgs):
+            raise ProfileError(
+                f"profile {sp.profile.name!r} ({sp.profile.length:.6g} m) cannot be used by "
+                f"any cell of the grid: {msgs[0].split(': ', 1)[1]}"
+            )
+
