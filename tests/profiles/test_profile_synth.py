@@ -23,10 +23,12 @@ PAPER_MPD_MM = {"Tile": 0.02, "E1": 0.27, "E2": 0.53, "A": 0.34, "M2": 0.35, "F"
 @settings(max_examples=20, deadline=None)
 @given(
     seed=st.integers(0, 2**63),
-    mpd=st.floats(0.05e-3, 1.0e-3),
-    skew=st.floats(-1.5, 1.5).filter(lambda s: abs(s) > 0.05),
+    mpd=st.floats(0.01e-3, 0.7e-3),
+    skew=st.floats(-1.2, 1.2).filter(lambda s: abs(s) > 0.05),
 )
 def test_synthetic_hits_mpd_and_skewness_sign(seed, mpd, skew):
+    # The paper's range of MPD; far beyond it deep pores trip the ISO spike rule, which
+    # synthetic_profile reports as an error (see test_synthetic_errors).
     p = synthetic_profile(0.2, 1e-4, mpd=mpd, skewness=skew, band=(2e-3, 40e-3), seed=seed)
     t = texture_measures(p)
     assert t.mpd == pytest.approx(mpd, rel=1e-9)

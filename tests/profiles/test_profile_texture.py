@@ -6,7 +6,6 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
-from conftest import CAPTIF_REFERENCE_MPD_MM
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles import (
     Profile,
@@ -18,6 +17,9 @@ from rrm_fast.profiles import (
     texture_measures,
 )
 from rrm_fast.profiles.texture import iso_lowpass, iso_resample, segment_msd, third_octave_levels
+
+#: captif-slp 0.22 MPD [mm] (0.5 mm resampling, its plate detection, alpha = 6).
+CAPTIF_REFERENCE_MPD_MM = {"station_0": 3.2778, "station_1": 3.0332, "station_10": 3.4202}
 
 
 @pytest.mark.parametrize("station", sorted(CAPTIF_REFERENCE_MPD_MM))
