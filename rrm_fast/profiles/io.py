@@ -161,7 +161,9 @@ def load_profile(
     sort by distance, cut reference plates (and/or keep ``x_range``), interpolate dropouts
     (linear inside, nearest at the ends), remove spikes (ISO 13473-1 Annex E, threshold
     ``spike_alpha``), resample linearly to a uniform ``dx`` and subtract the least-squares
-    line (MODEL.md, "Inputs"). Every step can be switched off.
+    line (MODEL.md, "Inputs"). Every step can be switched off. A NetCDF file written by
+    :meth:`Profile.to_netcdf` holds a profile that is already clean: it is returned as
+    stored (same checksum) and the cleaning options are not applied again.
 
     Parameters
     ----------
