@@ -1,0 +1,26 @@
+"""The floor loop: the least any RRM step must do, compiled like the kernel.
+
+For each step: read the state, form the interference, write the state, accumulate
+(issue "Benchmark suite", item 3). ``floor_fast`` uses the kernel's fastmath flags (so
+its sums vectorise as the kernel's do); ``floor_strict`` is plain IEEE order.
+"""
+
+from numba import njit
+
+from rrm_fast.kernel import FAST
+
+
+def _floor(z, h, w, beta, n_steps):
+    total = 0.0
+    for n in range(n_steps):
+        s = 0.0
+        for k in range(h.shape[0]):
+            t = h[k] - z[n + 1 + k] + beta * w[k]
+            w[k] = t
+            s += max(0.0, t)
+        total += s  # returned, so the compiler cannot drop the loop
+    return total
+
+
+floor_fast = njit(nogil=True, cache=True, fastmath=FAST)(_floor)
+floor_strict = njit(nogil=True, cache=True)(_floor)

@@ -1,0 +1,187 @@
+"""The rrm_fast benchmark suite: ``python -m benchmarks.run`` (see the README).
+
+Writes ``benchmarks/results.json`` (every figure, machine-readable) and
+``benchmarks/results.md`` (the table the README shows). Each figure is a median over
+repeats with compilation excluded; each comparison is a ratio measured in this run on the
+same inputs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import rrm_fast
+from rrm_fast.simulate import prepare, run
+
+from .floor import floor_fast, floor_strict
+
+HERE = Path(__file__).resolve().parent
+DX = 5e-5
+TEN_MU = list(np.linspace(0.0, 1e-2, 10))
+
+
+def machine() -> dict:
+    """What the figures were measured on."""
+    cpu = platform.processor()
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    import numba
+
+    return {
+        "cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+        "numpy": np.__version__, "numba": numba.__version__, "rrm_fast": rrm_fast.__version__,
+        "date": dt.date.today().isoformat(),
+    }
+
+
+def timed(fn, repeats):
+    """Median and all wall times [s] of ``fn()`` over ``repeats`` calls (after one warm call)."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), times
+
+
+def road(length, dx=DX, seed=7):
+    """A seeded random macrotexture road (0.5 mm MPD, negative skew) for timing."""
+    from rrm_fast.profiles import synthetic_profile
+
+    return synthetic_profile(length, dx, mpd=0.5e-3, skewness=-0.5, seed=seed).z
+
+
+CASES = {
+    "ws_cone": rrm_fast.WS_CONE.kwargs(),
+    "car": rrm_fast.CAR.kwargs(),
+}
+
+
+def kernel_case(name, length, mu, repeats, numpy_repeats):
+    """Throughput of the kernel, the numpy version and the floor on one case."""
+    z = road(length)
+    setup = prepare(z, DX, **dict(CASES[name], mu_loc=mu))
+    n_slots = setup.window.n_slots
+    n_steps = z.size - n_slots - 1
+    work = n_steps * n_slots
+    t_kernel, _ = timed(lambda: run(setup), repeats)
+    out = {"case": name, "length_m": length, "n_mu": len(mu), "slots": n_slots,
+           "steps": n_steps, "element_steps": work, "kernel_s": t_kernel,
+           "kernel_eps": work / t_kernel}
+    if numpy_repeats:
+        t_numpy, _ = timed(lambda: run(setup, engine="numpy"), numpy_repeats)
+        out.update(numpy_s=t_numpy, numpy_eps=work / t_numpy, speedup=t_numpy / t_kernel)
+    w = np.zeros(n_slots)
+    h = setup.window.h
+    for label, fn in (("floor", floor_fast), ("floor_strict", floor_strict)):
+        t, _ = timed(lambda: fn(setup.z, h, w, setup.beta, n_steps), repeats)
+        out[f"{label}_s"] = t
+        out[f"{label}_eps"] = work / t
+        out[f"over_{label}"] = t_kernel / t
+    return out
+
+
+def scaling(repeats):
+    """Kernel time against profile length and against window size: fitted exponents."""
+    kw = rrm_fast.WS_CONE.kwargs()
+    lengths = [0.25, 0.5, 1.0, 2.0, 4.0]
+    t_len = [timed(lambda: run(prepare(road(L), DX, **kw)), repeats)[0] for L in lengths]
+    z = road(2.0)
+    half = [50, 100, 200, 400, 800]
+    setups = [prepare(z, DX, **dict(kw, contact_length=2 * k * DX)) for k in half]
+    t_win = [timed(lambda: run(s), repeats)[0] for s in setups]
+    slots = [2 * k + 1 for k in half]
+    return {
+        "lengths_m": lengths, "time_vs_length_s": t_len,
+        "length_exponent": float(np.polyfit(np.log(lengths), np.log(t_len), 1)[0]),
+        "window_slots": slots, "time_vs_window_s": t_win,
+        "window_exponent": float(np.polyfit(np.log(slots), np.log(t_win), 1)[0]),
+    }
+
+
+def markdown(res) -> str:
+    m = res["machine"]
+    lines = [
+        f"Measured {m['date']} on {m['cpu']} ({m['cores']} cores), Python {m['python']}, "
+        f"numpy {m['numpy']}, numba {m['numba']}, rrm_fast {m['rrm_fast']}; "
+        "medians over repeats, compilation excluded.",
+        "",
+        "| case | slots | mu values | kernel [element-steps/s] | numpy version | speed-up | "
+        "floor (vectorised) | kernel / floor | kernel / strict floor |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for k in res["kernel"]:
+        numpy = f"{k['numpy_eps']:.3g}" if "numpy_eps" in k else "-"
+        speed = f"{k['speedup']:.0f}x" if "speedup" in k else "-"
+        lines.append(
+            f"| {k['case']} ({k['length_m']:g} m) | {k['slots']} | {k['n_mu']} | "
+            f"{k['kernel_eps']:.3g} | {numpy} | {speed} | {k['floor_eps']:.3g} | "
+            f"{k['over_floor']:.2f} | {k['over_floor_strict']:.2f} |")
+    mu = res["mu_cost"]
+    lines += ["", "Ten mu values cost " + ", ".join(
+        f"{v:.2f}x one ({c})" for c, v in mu.items()) + "."]
+    s = res["scaling"]
+    lines += ["", f"Kernel time grows as length^{s['length_exponent']:.3f} "
+                  f"(0.25-4 m) and as window^{s['window_exponent']:.3f} (101-1601 slots)."]
+    if "sweep" in res:
+        lines += ["", res["sweep"]["markdown"]]
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(prog="python -m benchmarks.run", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--repeats", type=int, default=7, help="timed repeats per figure (default 7)")
+    p.add_argument("--numpy-repeats", type=int, default=3,
+                   help="repeats of the (slow) numpy version (default 3)")
+    p.add_argument("--length", type=float, default=2.0, help="profile length [m] (default 2)")
+    p.add_argument("--no-sweep", action="store_true", help="skip the end-to-end sweep figures")
+    p.add_argument("--quick", action="store_true",
+                   help="short profile and few repeats: a smoke test, not a measurement")
+    p.add_argument("--out", type=Path, default=HERE, help="folder for results.json/.md")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.repeats, args.numpy_repeats, args.length = 2, 1, 0.2
+    res = {"machine": machine(), "kernel": []}
+    for case in CASES:
+        for mu in ([1e-3], TEN_MU):
+            k = kernel_case(case, args.length, mu, args.repeats,
+                            args.numpy_repeats if len(mu) == 1 else 0)
+            res["kernel"].append(k)
+            print(json.dumps(k), flush=True)
+    res["mu_cost"] = {
+        case: next(k["kernel_s"] for k in res["kernel"] if k["case"] == case and k["n_mu"] == 10)
+        / next(k["kernel_s"] for k in res["kernel"] if k["case"] == case and k["n_mu"] == 1)
+        for case in CASES
+    }
+    res["scaling"] = scaling(max(2, args.repeats // 2))
+    print(json.dumps(res["scaling"]), flush=True)
+    if not args.no_sweep:
+        from .sweep_bench import sweep_figures
+
+        res["sweep"] = sweep_figures(quick=args.quick)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
+    (args.out / "results.md").write_text(markdown(res))
+    print(markdown(res))
+
+
+if __name__ == "__main__":
+    main()
