@@ -1,0 +1,110 @@
+"""The same sweep on every scheduler gives identical values.
+
+synchronous, an embedded LocalCluster with 2 worker processes, and a real
+``dask scheduler`` + ``dask worker`` started here on 127.0.0.1 (random free port).
+"""
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import rrm_fast.sweep as sweep
+
+VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
+          "delta_mean", "half_slots", "n_avg", "error", "z", "mpd")
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dask_cluster():
+    """A dask scheduler and one `dask worker` with 2 processes, stopped afterwards."""
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    env = dict(os.environ, NUMBA_NUM_THREADS="1")
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", str(port),
+                                      "--dashboard-address", ":0", "--no-show"],
+                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)]
+    procs.append(subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "2",
+         "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        start_new_session=True))
+    try:
+        from distributed import Client
+
+        deadline = time.time() + 60
+        while True:
+            try:
+                with Client(address, timeout=2) as c:
+                    if len(c.scheduler_info()["workers"]) >= 2:
+                        break
+            except OSError:
+                pass
+            if time.time() > deadline:
+                pytest.fail("the test dask cluster did not start in 60 s")
+            time.sleep(0.5)
+        yield address
+    finally:  # each process leads its own group: stop it and the worker processes it spawned
+        for p in reversed(procs):
+            try:
+                os.killpg(p.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+            p.wait(10)
+
+
+def run_on(config, tmp_path, scheduler, workers=None):
+    out = tmp_path / f"{scheduler.split(':')[0]}.nc"
+    sweep.run(sweep.load_config(config, base_dir=tmp_path), scheduler=scheduler,
+              workers=workers, output=out)
+    return xr.open_dataset(out)
+
+
+def assert_same_values(a, b):
+    for var in VALUES:
+        np.testing.assert_array_equal(a[var].values, b[var].values, err_msg=var)
+    for c in a.coords:
+        np.testing.assert_array_equal(a[c].values, b[c].values, err_msg=c)
+
+
+def test_every_scheduler_gives_identical_values(small_config, tmp_path, dask_cluster):
+    small_config["sweep"]["kinematics"] = ["patch", "rolling"]
+    small_config["execution"]["task_seconds"] = 0.001  # many tasks: exercise batching
+    ref = run_on(small_config, tmp_path, "synchronous")
+    local = run_on(small_config, tmp_path, "local", workers=2)
+    remote = run_on(small_config, tmp_path, dask_cluster)
+    assert_same_values(ref, local)
+    assert_same_values(ref, remote)
+    assert (ref.status == 0).sum() > 0
+
+
+def test_unreachable_scheduler_is_named(small_config, tmp_path, capsys):
+    import yaml
+
+    from rrm_fast.sweep.__main__ import main
+
+    port = free_port()
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(small_config))
+    t0 = time.time()
+    code = main([str(path), "--scheduler", f"tcp://127.0.0.1:{port}",
+                 "--connect-timeout", "1", "--quiet"])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert f"tcp://127.0.0.1:{port}" in err and "no dask scheduler answers" in err
+    assert "Traceback" not in err
+    assert time.time() - t0 < 30
