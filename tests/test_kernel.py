@@ -47,7 +47,8 @@ def test_friction_factors_central_slope_and_locks():
     s = np.array([0.0, 1.0, 3.0, 2.0, -1.0, 0.0])  # (z[j+1] - z[j-1]) / (2 dx), ends unused
     np.testing.assert_allclose(phi[0, 1:-1], s[1:-1])
     # mu = 0.5: 1 - mu s <= 0 at s = 3 and s = 2 (exactly 0): locked, phi 0
-    want = np.where(1 - 0.5 * s > 0, (s + 0.5) / (1 - 0.5 * s), 0.0)
+    with np.errstate(divide="ignore"):
+        want = np.where(1 - 0.5 * s > 0, (s + 0.5) / (1 - 0.5 * s), 0.0)
     np.testing.assert_allclose(phi[1, 1:-1], want[1:-1])
     assert locked[1].tolist() == [0, 0, 0, 1, 2, 2, 2]
     assert locked[0].tolist() == [0] * 7
