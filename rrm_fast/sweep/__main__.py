@@ -72,7 +72,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _paragraph(text: str) -> str:
-    return textwrap.fill(" ".join(str(text).split()), width=88)
+    return textwrap.fill(" ".join(str(text).split()), width=88, break_on_hyphens=False,
+                         break_long_words=False)
 
 
 def main(argv=None) -> int:
