@@ -25,7 +25,7 @@ def flat(text):
 
 def assert_one_paragraph(err):
     assert "Traceback" not in err
-    assert err.startswith("rrm_fast.sweep: error: ")
+    assert err.startswith("rrm_fast.sweep: error:")
     assert "\n\n" not in err.strip()
 
 
