@@ -23,4 +23,5 @@ def _floor(z, h, w, beta, n_steps):
 
 
 floor_fast = njit(nogil=True, cache=True, fastmath=FAST)(_floor)
-floor_strict = njit(nogil=True, cache=True)(_floor)
+# Not cached: numba keys its cache by function, and this is the same function as above.
+floor_strict = njit(nogil=True)(_floor)

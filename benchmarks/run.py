@@ -105,7 +105,8 @@ def scaling(repeats):
     t_len = [timed(lambda: run(prepare(road(L), DX, **kw)), repeats)[0] for L in lengths]
     z = road(2.0)
     half = [50, 100, 200, 400, 800]
-    setups = [prepare(z, DX, **dict(kw, contact_length=2 * k * DX)) for k in half]
+    car = rrm_fast.CAR.kwargs()  # a radius that admits every window below
+    setups = [prepare(z, DX, **dict(car, contact_length=2 * k * DX)) for k in half]
     t_win = [timed(lambda: run(s), repeats)[0] for s in setups]
     slots = [2 * k + 1 for k in half]
     return {
@@ -139,7 +140,8 @@ def markdown(res) -> str:
         f"{v:.2f}x one ({c})" for c, v in mu.items()) + "."]
     s = res["scaling"]
     lines += ["", f"Kernel time grows as length^{s['length_exponent']:.3f} "
-                  f"(0.25-4 m) and as window^{s['window_exponent']:.3f} (101-1601 slots)."]
+                  f"(0.25-4 m, WS preset) and as window^{s['window_exponent']:.3f} "
+                  "(101-1601 slots, car tire)."]
     if "sweep" in res:
         lines += ["", res["sweep"]["markdown"]]
     return "\n".join(lines) + "\n"
@@ -158,7 +160,7 @@ def main(argv=None):
     p.add_argument("--out", type=Path, default=HERE, help="folder for results.json/.md")
     args = p.parse_args(argv)
     if args.quick:
-        args.repeats, args.numpy_repeats, args.length = 2, 1, 0.2
+        args.repeats, args.numpy_repeats, args.length = 2, 1, 0.5
     res = {"machine": machine(), "kernel": []}
     for case in CASES:
         for mu in ([1e-3], TEN_MU):
