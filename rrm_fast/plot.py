@@ -81,7 +81,7 @@ def default_cell(ds, sel=None) -> dict:
         if d == "mu_loc":
             sel[d] = float(values[int(np.argmin(np.abs(values - 1e-3)))])
         else:
-            v = values[(values.size - 1) // 2]
+            v = values[values.size // 2]
             sel[d] = v.item() if hasattr(v, "item") else v
     if "point" in crr.dims and "point" not in sel:
         sel["point"] = 0
@@ -101,6 +101,10 @@ def _title_of(ds, cell, skip=()):
     for name in ("kinematics", "geometry"):
         if name in one.coords and one[name].ndim == 0 and name not in skip:
             parts.append(str(one[name].values))
+    for name in ("K", "C", "mu_loc"):  # fixed in the result: 0-d or a single value
+        if name not in cell and name not in skip and name in one.coords \
+                and one[name].size == 1:
+            parts.append(_value(name, float(one[name].values.ravel()[0])))
     for name, value in cell.items():
         if name in skip or name in ("kinematics", "geometry"):
             continue

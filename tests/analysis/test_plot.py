@@ -56,7 +56,7 @@ def test_crr_series(simulated, tmp_path):
 
 def test_default_cell_picks_middle_values_and_mu_near_1e3(planted):
     cell = plot.default_cell(planted)
-    assert cell == {"K": planted.K.values[2], "C": planted.C.values[3], "mu_loc": 1e-3}
+    assert cell == {"K": planted.K.values[3], "C": planted.C.values[3], "mu_loc": 1e-3}
 
 
 def test_unknown_profile_is_an_error(simulated):

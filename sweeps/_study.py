@@ -1,0 +1,76 @@
+"""Shared helpers of the study scripts: provenance and Markdown tables.
+
+Not part of the package: each study script puts ``sweeps/`` on ``sys.path`` and imports
+this module. The numbers a results file shows come from the run it describes.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import subprocess
+import sys
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def provenance(config_path: Path, started: float) -> str:
+    """What was run, where and when, as Markdown."""
+    try:
+        commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=REPO,
+                                capture_output=True, text=True, timeout=10).stdout.strip()
+    except OSError:
+        commit = "unknown"
+    import numba
+    import numpy
+    import scipy
+    import xarray
+
+    import rrm_fast
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    command = "python " + " ".join([os.path.relpath(sys.argv[0], REPO), *sys.argv[1:]])
+    return "\n".join([
+        "## What was run",
+        "",
+        f"- command: `{command}` (from the repository root)",
+        f"- config: [`{config_path.name}`]({config_path.name}) (copied below)",
+        f"- date: {datetime.now(timezone.utc).strftime('%Y-%m-%d %H:%M UTC')}",
+        f"- machine: {platform.node()}, {cpu}, {os.cpu_count()} cores, "
+        f"{platform.system()} {platform.release()}",
+        f"- software: rrm_fast {rrm_fast.__version__} (git {commit}), Python "
+        f"{platform.python_version()}, numpy {numpy.__version__}, numba {numba.__version__}, "
+        f"scipy {scipy.__version__}, xarray {xarray.__version__}",
+        f"- wall time of the script: {time.time() - started:.0f} s",
+        "",
+        "```yaml",
+        config_path.read_text().rstrip(),
+        "```",
+    ])
+
+
+def table(header, rows, fmt=None) -> str:
+    """A Markdown table; ``fmt`` maps a column index to a format string."""
+    fmt = fmt or {}
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for row in rows:
+        cells = []
+        for i, v in enumerate(row):
+            if isinstance(v, str):
+                cells.append(v)
+            elif v is None:
+                cells.append("-")
+            else:
+                cells.append(format(v, fmt.get(i, ".4g")))
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
