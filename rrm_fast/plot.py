@@ -2,6 +2,7 @@
 
 - :func:`crr_mpd`: Crr against MPD with the fit line and R^2 (the paper's Figure 6; with
   measured values also Figure 7, measured Crr against MPD).
+- :func:`crr_texture`: Crr against any texture measure (Rsk, RMS slope, ...), by surface.
 - :func:`crr_measured`: model Crr against measured Crr (the paper's Figure 5).
 - :func:`crr_parameters`: Crr against each swept parameter, one line per profile.
 - :func:`contact`: a profile, its contact window and the pressure under the tire at one
@@ -33,7 +34,8 @@ from . import analysis  # noqa: E402
 from .errors import RRMError  # noqa: E402
 from .metadata import VARIABLES  # noqa: E402
 
-__all__ = ["PLOTS", "default_cell", "save", "crr_mpd", "crr_measured", "crr_parameters",
+__all__ = ["PLOTS", "default_cell", "save", "crr_mpd", "crr_texture", "crr_measured",
+           "crr_parameters",
            "contact", "crr_series"]
 
 FORMATS = ("png", "svg")
@@ -207,6 +209,53 @@ def crr_mpd(ds, sel=None, *, measured=None, measured_label="measured Crr", path=
     for a in axes.ravel():
         a.grid(alpha=0.3)
     fig.suptitle(_title_of(ds, cell), fontsize=9)
+    fig.tight_layout()
+    return _finish(fig, path)
+
+
+_MEASURES = {"mpd": ("MPD [mm]", 1e3), "etd": ("ETD [mm]", 1e3), "rsk": ("skewness Rsk", 1.0),
+             "rku": ("kurtosis Rku", 1.0), "rms_slope": ("RMS slope", 1.0),
+             "rq": ("Rq [mm]", 1e3)}
+
+
+def crr_texture(ds, measure="rsk", sel=None, *, path=None):
+    """Crr against one texture measure, coloured by surface (profile_set), with the fit.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep result.
+    measure : str
+        ``mpd``, ``etd``, ``rsk``, ``rku``, ``rms_slope`` or ``rq``.
+    sel : dict, optional
+        The cell.
+    path : str or Path, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if measure not in ds:
+        raise RRMError(f"texture measure {measure!r} is not in the result.")
+    label, scale = _MEASURES.get(measure, (measure, 1.0))
+    cell = default_cell(ds, sel)
+    one = _select(ds, cell)
+    x = one[measure].values
+    y = one["crr"].values.reshape(x.size, -1)[:, 0]
+    sets = analysis._surface_labels(one) or [str(p) for p in one["profile"].values]
+    fig, ax = plt.subplots(figsize=(5.6, 4.4))
+    for i, group in enumerate(dict.fromkeys(sets)):
+        mask = np.array([s == group for s in sets])
+        ax.plot(x[mask] * scale, y[mask], "o", color=f"C{i % 10}", label=group)
+    fit = analysis.texture_regression(one, (measure,))
+    if np.isfinite(fit.r2):
+        _fit_line(ax, x, y, fit, "0.3", "all profiles: ", scale_x=scale)
+    ax.set_xlabel(label)
+    ax.set_ylabel("Crr, model")
+    ax.set_title(_title_of(ds, cell), fontsize=9)
+    ax.margins(0.08)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
     fig.tight_layout()
     return _finish(fig, path)
 
@@ -447,6 +496,7 @@ def crr_series(ds, profile=None, sel=None, *, path=None):
 PLOTS = {
     "crr-mpd": crr_mpd,
     "crr-measured": crr_measured,
+    "crr-texture": crr_texture,
     "crr-params": crr_parameters,
     "contact": contact,
     "crr-t": crr_series,

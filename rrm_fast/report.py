@@ -27,6 +27,7 @@ from .errors import RRMError
 __all__ = ["main", "summary_table", "standard_figures", "read_measured"]
 
 STANDARD = ("crr-mpd", "crr-measured", "crr-params", "contact", "crr-t")
+PLOT_NAMES = STANDARD + ("crr-texture",)
 
 
 def read_measured(path, column, key=None) -> dict:
@@ -187,7 +188,8 @@ def standard_figures(ds, result_path, sel=None, measured=None, measured_label="m
     return written
 
 
-def _draw(name, ds, *, sel, measured, measured_label, profile=None, step=None):
+def _draw(name, ds, *, sel, measured, measured_label, profile=None, step=None,
+          measure="rsk"):
     from . import plot
 
     if name == "crr-mpd":
@@ -199,11 +201,13 @@ def _draw(name, ds, *, sel, measured, measured_label, profile=None, step=None):
         return plot.crr_measured(ds, measured, sel, measured_label=measured_label)
     if name == "crr-params":
         return plot.crr_parameters(ds, sel)
+    if name == "crr-texture":
+        return plot.crr_texture(ds, measure, sel)
     if name == "contact":
         return plot.contact(ds, profile, sel, step=step)
     if name == "crr-t":
         return plot.crr_series(ds, profile, sel)
-    raise RRMError(f"unknown plot {name!r}; choose one of {', '.join(STANDARD)}.")
+    raise RRMError(f"unknown plot {name!r}; choose one of {', '.join(PLOT_NAMES)}.")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -229,7 +233,7 @@ def _parser() -> argparse.ArgumentParser:
                     "'python -m rrm_fast.report RESULT.nc' is 'summary RESULT.nc'.",
         epilog="plots: crr-mpd (Crr vs MPD, fit, R^2; with --measured also measured vs "
                "MPD), crr-measured (model vs measured, Figure 5), crr-params (Crr vs each "
-               "swept parameter), contact (profile, contact window and pressure at "
+               "swept parameter), crr-texture (Crr vs --measure, by surface), contact (profile, contact window and pressure at "
                "--step), crr-t (Crr at each step). contact and crr-t re-simulate the cell "
                "from the heights stored in the file.",
     )
@@ -241,10 +245,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--outdir", default=None,
                    help="directory for the figures (default: next to RESULT)")
     p = sub.add_parser("plot", parents=[common], help="draw one figure (PNG and SVG)")
-    p.add_argument("name", choices=STANDARD, help="which figure")
+    p.add_argument("name", choices=PLOT_NAMES, help="which figure")
     p.add_argument("result", help="result file (NetCDF) written by rrm_fast.sweep")
     p.add_argument("--step", type=int, default=None,
                    help="time step of the contact plot (default: the middle)")
+    p.add_argument("--measure", default="rsk",
+                   help="texture measure of crr-texture: mpd, etd, rsk, rku, rms_slope, rq")
     p.add_argument("-o", "--output", default=None,
                    help="output path without suffix (default: RESULT_NAME next to RESULT)")
     return parser
@@ -288,7 +294,7 @@ def _run(args) -> int:
             print("figures: " + ", ".join(str(p) for p in paths if p.suffix == ".png"))
         return 0
     fig = _draw(args.name, ds, sel=sel, measured=measured, measured_label=label,
-                profile=args.profile, step=args.step)
+                profile=args.profile, step=args.step, measure=args.measure)
     result = Path(args.result)
     out = Path(args.output) if args.output else result.with_name(
         f"{result.stem}_{args.name.replace('-', '_')}")

@@ -62,3 +62,9 @@ def test_default_cell_picks_middle_values_and_mu_near_1e3(planted):
 def test_unknown_profile_is_an_error(simulated):
     with pytest.raises(RRMError, match="not in the result"):
         plot.crr_series(simulated, "nowhere")
+
+
+@pytest.mark.parametrize("measure", ["rsk", "rms_slope"])
+def test_crr_texture(planted, tmp_path, measure):
+    plot.crr_texture(planted, measure, path=tmp_path / measure)
+    written(tmp_path / measure)

@@ -69,3 +69,9 @@ def test_module_runs_as_a_script_with_help():
     bad = subprocess.run([sys.executable, "-m", "rrm_fast.report", "nowhere.nc"],
                          capture_output=True, text=True, timeout=60)
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_plot_crr_texture_subcommand(result_file, capsys):
+    rc = report.main(["plot", "crr-texture", str(result_file), "--measure", "rms_slope"])
+    assert rc == 0
+    assert (result_file.parent / "result_crr_texture.png").stat().st_size > 1000
