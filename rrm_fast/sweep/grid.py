@@ -290,13 +290,18 @@ def compute_cells(z, dx, params_list, cells) -> dict:
         ``cells``; ``crr``, ``crr_std``, ``locked_steps``, ``status`` over (cell, mu_loc);
         ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``
         and ``error`` (text, empty when the cell ran) over cells; ``warning`` (text of the
-        first RRMWarning per cell); ``seconds`` (compute time of the task [s]).
+        first RRMWarning per cell); ``seconds`` (compute time of the task [s]),
+        ``started``, ``finished`` (wall clock [s]) and ``worker`` (host:pid), from which
+        the client measures the scheduling gaps between a worker's tasks.
         A cell that raises has status failed (2), NaN floats, -1 integers.
     """
+    import os
+    import socket
     import time
 
     from rrm_fast.simulate import compute
 
+    started = time.time()
     t0 = time.perf_counter()
     n = len(params_list)
     n_mu = len(params_list[0]["mu_loc"]) if n else 0
@@ -324,6 +329,8 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     out["warning"] = np.array(warns, dtype=str)
     out["cells"] = np.asarray(cells, dtype=np.int64)
     out["seconds"] = np.array(time.perf_counter() - t0)
+    out["started"], out["finished"] = np.array(started), np.array(time.time())
+    out["worker"] = np.array(f"{socket.gethostname()}:{os.getpid()}")
     return out
 
 

@@ -110,6 +110,12 @@ class Outcome:
     compute_seconds: float = 0.0
     busy_fraction: float = float("nan")
     workers: int = 1
+    gap_seconds: float = 0.0
+
+    @property
+    def scheduling_share(self) -> float:
+        """Idle gaps between a worker's tasks / kernel time [1]."""
+        return self.gap_seconds / self.compute_seconds if self.compute_seconds else 0.0
 
     @property
     def n_failed(self) -> int:
@@ -122,9 +128,10 @@ class Outcome:
             f"{self.computed_tasks} task(s) computed ({self.computed_cells} cells), "
             f"{self.restored_cells} cells restored from the checkpoint; "
             f"{self.wall_seconds:.1f} s wall, {self.compute_seconds:.1f} s of kernel time"
-            + (f" on {self.workers} worker(s), busy {100 * self.busy_fraction:.1f} % "
-               "of the time (the rest is scheduling and start-up)"
-               if math.isfinite(self.busy_fraction) else "") + "."
+            + (f" on {self.workers} worker(s); scheduling gaps between tasks "
+               f"{100 * self.scheduling_share:.1f} % of the kernel time, workers busy "
+               f"{100 * self.busy_fraction:.1f} % of the compute phase (the rest: first-task "
+               "latency and the tail)" if math.isfinite(self.busy_fraction) else "") + "."
         ]
         if self.failed:
             lines.append(f"{self.n_failed} cell(s) FAILED (status = 2, message in the "
@@ -216,8 +223,10 @@ def _probe(grid, costs, invalid):
     warm_up()
     p, params = grid.cell(cell)
     prof = grid.profiles[p].profile
-    result = compute_cells(prof.z, prof.dx, [params], [cell])
-    seconds = float(result["seconds"])
+    seconds = math.inf
+    for _ in range(3):  # best of three: a busy machine should not shrink the tasks
+        result = compute_cells(prof.z, prof.dx, [params], [cell])
+        seconds = min(seconds, float(result["seconds"]))
     if result["error"][0] or seconds <= 0:
         return THROUGHPUT, False
     return costs[cell] / seconds, True
@@ -366,8 +375,11 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
             f"{len(todo)} to compute in {len(tasks)} task(s)")
     compute_seconds = [0.0]
     computed_cells = [0]
+    spans = []
 
     def on_result(result):
+        spans.append((str(result["worker"]), float(result["started"]),
+                      float(result["finished"])))
         checkpoint.save(result)
         results.fill(result)
         compute_seconds[0] += float(result["seconds"])
@@ -404,7 +416,23 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     busy = (compute_seconds[0] / (phase * n_workers)) if phase > 0 else float("nan")
     return Outcome(ds, p.output, g.n_cells, n_all_tasks, restored, len(tasks),
                    computed_cells[0], failed, warned, time.perf_counter() - wall0,
-                   compute_seconds[0], busy, n_workers)
+                   compute_seconds[0], busy, n_workers, _gaps(spans))
+
+
+def _gaps(spans) -> float:
+    """Idle time between consecutive tasks of the same worker [s]: the scheduling cost.
+
+    (The wait for a worker's first task and the idle tail after its last one are
+    start-up and load balance, reported by ``busy_fraction`` instead.)
+    """
+    total = 0.0
+    by_worker = {}
+    for worker, start, end in spans:
+        by_worker.setdefault(worker, []).append((start, end))
+    for runs in by_worker.values():
+        runs.sort()
+        total += sum(max(0.0, b[0] - a[1]) for a, b in zip(runs, runs[1:]))
+    return total
 
 
 class KeyboardInterruptWithState(KeyboardInterrupt):
