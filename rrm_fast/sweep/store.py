@@ -36,6 +36,7 @@ __all__ = ["CellResults", "Checkpoint", "build_dataset", "check_writable", "swee
 DEPENDENCIES = ("numpy", "numba", "scipy", "xarray", "netCDF4", "dask", "distributed",
                 "PyYAML", "pydantic", "pint")
 NOT_COMPUTED = "not computed"
+PHYSICS_SOURCES = ("simulate.py", "contact.py", "kernel.py", "params.py")
 
 
 def identity_config(resolved: dict) -> dict:
@@ -45,7 +46,8 @@ def identity_config(resolved: dict) -> dict:
 
 
 def sweep_key(resolved: dict, profiles) -> str:
-    """SHA-256 of the identity config (YAML), the profile checksums and the version.
+    """SHA-256 of the identity config (YAML), the profile checksums, the version and the
+    model's source (:func:`physics_digest`).
 
     Parameters
     ----------
@@ -63,6 +65,21 @@ def sweep_key(resolved: dict, profiles) -> str:
     for sp in profiles:
         h.update(f"{sp.set}/{sp.profile.name}:{sp.profile.sha256}\n".encode())
     h.update(f"rrm_fast {__version__}".encode())
+    h.update(physics_digest().encode())
+    return h.hexdigest()
+
+
+def physics_digest() -> str:
+    """SHA-256 of the model's source files: a development checkout changes the numbers
+    without changing ``__version__``, and a checkpoint must not mix two kernels."""
+    import rrm_fast
+
+    h = hashlib.sha256()
+    root = Path(rrm_fast.__file__).parent
+    for name in PHYSICS_SOURCES:
+        path = root / name
+        if path.exists():
+            h.update(path.read_bytes())
     return h.hexdigest()
 
 

@@ -151,9 +151,12 @@ def test_bundled_default_config_dry_run():
     assert "profile 10" in result.stdout and "captif" not in result.stderr
 
 
-@pytest.mark.slow
-def test_bundled_default_config_runs(tmp_path):
+def test_bundled_default_config_runs_in_under_a_minute(tmp_path):
+    import time
+
+    t0 = time.time()
     result = run_cli(REPO / "configs" / "grid.yaml", "--output", tmp_path / "grid.nc",
                      "--workers", "2", timeout=300)
     assert result.returncode == 0, result.stderr
-    assert "open it with" in result.stdout
+    assert time.time() - t0 < 60
+    assert "open it with" in result.stdout and "300 cells" in result.stderr
