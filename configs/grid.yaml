@@ -44,4 +44,4 @@ sweep:                     # dims: profile, K, C, kinematics, then mu_loc (alway
 execution:
   scheduler: local         # local | synchronous | tcp://HOST:PORT
   workers: null            # null: one worker process per core
-  dashboard: false         # true: the dask dashboard on 127.0.0.1 only
+  dashboard: false         # true: print the dask dashboard link (127.0.0.1 only)

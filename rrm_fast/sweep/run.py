@@ -5,8 +5,9 @@ prints); :func:`execute` runs a plan's missing tasks and writes the file. Schedu
 
 - ``synchronous``: every task in this process, in order (debugging, tests);
 - ``local`` (default): an embedded ``distributed.LocalCluster`` sized to the machine,
-  worker processes with one thread each, ``NUMBA_NUM_THREADS=1``, bound to 127.0.0.1,
-  dashboard off unless asked (then on 127.0.0.1 only);
+  worker processes with one thread each, ``NUMBA_NUM_THREADS=1``, bound to 127.0.0.1;
+  its dashboard listens on a random 127.0.0.1 port (distributed cannot switch it off)
+  and its link is printed when ``execution.dashboard`` is true;
 - ``tcp://HOST:PORT``: an existing dask cluster (its workers need rrm_fast installed; the
   tasks carry the profile heights, so no shared disk is needed).
 
@@ -243,14 +244,17 @@ def _progress(total, quiet, restored):
                            "[{elapsed}<{remaining}{postfix}]")
 
 
-def _local_cluster(workers, dashboard):
+def _local_cluster(workers):
     import logging
 
     from distributed import LocalCluster
 
     return LocalCluster(
         n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-        dashboard_address="127.0.0.1:0" if dashboard else None,
+        # distributed still serves the HTTP routes with dashboard_address=None (dask/
+        # distributed issues 7207, 8136), on port 8787 and clashing with any other
+        # cluster; a random loopback port is the way to keep it out of the way.
+        dashboard_address="127.0.0.1:0",
         env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
         silence_logs=logging.ERROR,
     )
@@ -292,7 +296,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
     if p.scheduler == "local":
         n = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
         log(f"starting a local dask cluster: {n} worker process(es), 1 thread each")
-        cluster = _local_cluster(n, p.config.execution.dashboard)
+        cluster = _local_cluster(n)
         from distributed import Client
 
         client = Client(cluster)

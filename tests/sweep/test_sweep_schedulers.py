@@ -35,7 +35,7 @@ def dask_cluster():
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
     procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", str(port),
-                                      "--dashboard-address", ":0", "--no-show"],
+                                      "--dashboard-address", "127.0.0.1:0", "--no-show"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True)]
     procs.append(subprocess.Popen(
