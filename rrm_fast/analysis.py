@@ -1085,11 +1085,11 @@ def sobol_indices(ds, *, var="crr", parameters=None, calc_second_order=True,
         ``S1``, ``S1_conf``, ``ST``, ``ST_conf`` over ``parameter`` and the result's other
         dims (profile, mu_loc) [1]. Any NaN output (a wedge-locked point) gives NaN.
     """
-    _, analyze = _salib()
     y = ds[var]
     if "point" not in y.dims:
         raise RRMError("Sobol indices need a points sweep (config 'points:' holding a "
                        "SALib sample, e.g. from analysis.sobol_points).")
+    _, analyze = _salib()
     if parameters is None:
         parameters = [c for c in ds.coords if ds[c].dims == ("point",) and c != "point"
                       and np.unique(ds[c].values).size > 1]
