@@ -16,6 +16,7 @@ import difflib
 import math
 import numbers
 import os
+import re
 import typing
 from pathlib import Path
 from typing import Any, Literal
@@ -522,6 +523,21 @@ def _describe(err, root):
     return msg
 
 
+class _Loader(yaml.SafeLoader):
+    """The safe loader, reading 3.0e8 and 1e-3 as numbers as YAML 1.2 does.
+
+    PyYAML follows YAML 1.1, whose floats need a dot and a signed exponent (3.0e+8);
+    physicists write 3.0e8.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)(?:[eE][-+]?[0-9]+)$"),
+    list("-+0123456789."),
+)
+
+
 def load_config(source, *, base_dir=None) -> SweepConfig:
     """Read and validate a sweep configuration.
 
@@ -555,7 +571,7 @@ def load_config(source, *, base_dir=None) -> SweepConfig:
             raise ConfigError(f"cannot read the config file {label!r}: {exc.strerror}. "
                               "Give the path of a YAML sweep configuration.") from None
         try:
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_Loader)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             line = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""

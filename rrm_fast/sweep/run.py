@@ -74,8 +74,8 @@ class Plan:
         tasks = self.tasks_for(np.arange(g.n_cells))
         total = float(self.costs.sum())
         w = self.n_workers_estimate
-        how = (f"measured by a timed probe of one cell here: {self.throughput:.3g}"
-               if self.probed else f"the fixed figure {self.throughput:.3g}")
+        how = ("measured by a timed probe of one cell here" if self.probed
+               else "a fixed figure: no cell could be timed")
         sizes = " x ".join(f"{d} {n}" for d, n in zip(g.dims, g.shape))
         mu = f" x mu_loc {g.n_mu} (in each kernel call)" if g.mu is not None else ""
         lines = [
@@ -84,8 +84,8 @@ class Plan:
             f"tasks: {len(tasks)} (about {self.target / self.throughput:.2g} s of compute each)",
             f"work: {total:.3g} element-steps (time steps x window slots, from prepare())",
             f"estimated run time: {total / self.throughput / w:.3g} s of compute on {w} "
-            f"worker(s) at {how} element-steps/s per worker, plus a few seconds of "
-            "cluster start-up",
+            f"worker(s) at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
+            "a few seconds of cluster start-up",
             f"output: {self.output}",
         ]
         if self.invalid:

@@ -104,3 +104,14 @@ def test_yaml_syntax_error_names_the_line(tmp_path):
 def test_missing_config_file(tmp_path):
     with pytest.raises(ConfigError, match="cannot read the config file"):
         load_config(tmp_path / "nope.yaml")
+
+
+def test_yaml_reads_exponents_without_a_dot_or_sign(tmp_path):
+    """PyYAML alone reads 3.0e8 and 1e-3 as strings (YAML 1.1); the config reads numbers."""
+    from rrm_fast.sweep.config import _Loader
+
+    import yaml
+
+    data = yaml.load("a: [3.0e8, 1e-3, -2E5, 1.5, 10, 1.0e+8, 2e, e5]", Loader=_Loader)
+    assert data["a"] == [3.0e8, 1e-3, -2e5, 1.5, 10, 1.0e8, "2e", "e5"]
+    assert isinstance(data["a"][4], int)
