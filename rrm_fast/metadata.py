@@ -46,6 +46,8 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "length": ("m", "profile length"),
     "sha256": ("", "SHA-256 checksum of the cleaned profile heights and spacing"),
     "z": ("m", "cleaned road profile heights (NaN-padded)"),
+    "n_samples": ("1", "number of samples of the profile"),
+    "error": ("", "error message of a failed cell (empty when it ran)"),
 }
 
 # Status flags of a simulation; the sweep adds "failed" for cells that raised.

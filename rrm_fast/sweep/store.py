@@ -334,8 +334,6 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         "profile_checksums": "; ".join(f"{p.name} {p.sha256}" for p in profiles),
     })
     metadata.annotate(ds, with_failed=True)
-    ds["error"].attrs["long_name"] = "error message of a failed cell (empty when it ran)"
-    ds["n_samples"].attrs.update(units="1", long_name="number of samples of the profile")
     for k in ("locked_steps", "half_slots", "n_avg"):
         ds[k].attrs["comment"] = "-1 where the cell failed"
     for name, value in grid.fixed.items():
