@@ -33,7 +33,8 @@ profiles:
   - {surrogate: M2, length: 0.2, dx: 5.0e-5, seed: 1}
   - {surrogate: F, length: 0.2, dx: 5.0e-5, seed: 1}
   - {surrogate: M1, length: 0.2, dx: 5.0e-5, seed: 1}
-  - {set: captif, files: "../rrm_fast/data/captif/station_*.dat", dx: 5.0e-5}
+  # chipseal: spike threshold alpha = 6, the instrument makers' setting for this texture
+  - {set: captif, files: "../rrm_fast/data/captif/station_*.dat", dx: 5.0e-5, spike_alpha: 6}
 
 sweep:                     # dims: profile, K, C, kinematics, then mu_loc (always last)
   K: [1.0e8, 3.0e8, 1.0e9]

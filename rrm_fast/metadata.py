@@ -47,6 +47,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "sha256": ("", "SHA-256 checksum of the cleaned profile heights and spacing"),
     "z": ("m", "cleaned road profile heights (NaN-padded)"),
     "n_samples": ("1", "number of samples of the profile"),
+    "texture_note": ("", "why a profile's texture measures are undefined (empty when defined)"),
     "error": ("", "error message of a failed cell (empty when it ran)"),
 }
 

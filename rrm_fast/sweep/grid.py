@@ -42,6 +42,7 @@ class SweepProfile:
 
     profile: object  # rrm_fast.profiles.Profile
     set: str
+    spike_alpha: float | None = 3.0  # the cleaning's spike threshold, used for MPD too
 
 
 @dataclass(frozen=True)
@@ -158,7 +159,7 @@ def resolve_profiles(config) -> list[SweepProfile]:
                     f"relative to the config file, {str(config.base_dir)!r}); fix 'file'."
                 )
             p = load_profile(path, name=entry.name, **entry.cleaning())
-            out.append(SweepProfile(p, entry.set or p.name))
+            out.append(SweepProfile(p, entry.set or p.name, _spike_alpha(entry.cleaning())))
         else:
             pattern = str(config.path(entry.files))
             paths = sorted(glob.glob(pattern))
@@ -168,7 +169,8 @@ def resolve_profiles(config) -> list[SweepProfile]:
                     "'files' (a glob relative to the config file)."
                 )
             for path in paths:
-                out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set))
+                out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set,
+                                        _spike_alpha(entry.cleaning())))
     seen = {}
     for sp in out:
         if sp.profile.name in seen:
@@ -179,6 +181,11 @@ def resolve_profiles(config) -> list[SweepProfile]:
             )
         seen[sp.profile.name] = sp.profile.source or sp.set
     return out
+
+
+def _spike_alpha(cleaning: dict):
+    """The spike threshold a profile was cleaned with (None: spike handling off)."""
+    return cleaning.get("spike_alpha", 3.0) if cleaning.get("despike", True) else None
 
 
 def build_grid(config, profiles) -> Grid:

@@ -141,6 +141,11 @@ class Outcome:
                 lines.append(f"  {n} x {msg}")
             if len(self.failed) > 5:
                 lines.append(f"  ... and {len(self.failed) - 5} other message(s)")
+        ds = self.dataset
+        if ds is not None and "texture_note" in ds:
+            for name, note in zip(ds.profile.values, ds.texture_note.values):
+                if note:
+                    lines.append(f"profile {name}: {note}")
         if self.warnings:
             msg, n = self.warnings.most_common(1)[0]
             lines.append(f"{sum(self.warnings.values())} cell(s) warned, e.g. {n} x {msg}")

@@ -26,7 +26,7 @@ import numpy as np
 import yaml
 
 from rrm_fast import __version__, metadata
-from rrm_fast.errors import ConfigError
+from rrm_fast.errors import ConfigError, RRMError
 
 from .grid import CELL_FLOATS, CELL_INTS, MU_FLOATS
 
@@ -229,14 +229,24 @@ def _versions() -> str:
     return "; ".join(out)
 
 
-def _texture(profile) -> dict:
+def _texture(sp) -> dict:
+    """ISO texture measures of a sweep profile, with a note where MPD is undefined."""
     from rrm_fast.profiles import texture_measures
 
+    nan = {"mpd": np.nan, "etd": np.nan, "rsk": np.nan, "rms_slope": np.nan}
     try:
-        t = texture_measures(profile)
-        return {"mpd": t.mpd, "etd": t.etd, "rsk": t.rsk, "rms_slope": t.rms_slope}
-    except Exception:  # too short for an ISO segment, flat, ...: NaN, not a failure
-        return {"mpd": np.nan, "etd": np.nan, "rsk": np.nan, "rms_slope": np.nan}
+        t = texture_measures(sp.profile, spike_alpha=sp.spike_alpha)
+    except RRMError as exc:  # too short for an ISO segment, flat, ...: say why
+        return {**nan, "texture_note": f"texture measures undefined: {exc}"}
+    note = ""
+    if not np.isfinite(t.mpd):
+        note = (f"MPD undefined: none of its {t.n_segments} segments of 100 mm is valid "
+                f"(spike ratio {100 * t.spike_fraction:.1f} %, dropout ratio "
+                f"{100 * t.dropout_fraction:.1f} %; a segment needs <= 5 % and <= 10 %); "
+                f"spike_alpha = {sp.spike_alpha} may be too strict for this texture "
+                "(chipseal: 6)")
+    return {"mpd": t.mpd, "etd": t.etd, "rsk": t.rsk, "rms_slope": t.rms_slope,
+            "texture_note": note}
 
 
 def _coord_value(name, value):
@@ -305,9 +315,10 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     for name, value in grid.fixed.items():
         coords[name] = ((), _coord_value(name, value))
 
-    tex = [_texture(p) for p in profiles]
+    tex = [_texture(sp) for sp in grid.profiles]
     for k in ("mpd", "etd", "rsk", "rms_slope"):
         data[k] = ("profile", np.array([t[k] for t in tex], dtype=float))
+    data["texture_note"] = ("profile", np.array([t["texture_note"] for t in tex], dtype=object))
     data["profile_set"] = ("profile", np.array([sp.set for sp in grid.profiles], dtype=object))
     data["dx"] = ("profile", np.array([p.dx for p in profiles]))
     data["length"] = ("profile", np.array([p.length for p in profiles]))

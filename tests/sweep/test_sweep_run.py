@@ -146,3 +146,29 @@ def test_profile_set_from_glob(small_config, tmp_path):
     assert ds.profile.values.tolist() == ["p0", "p1", "E1"]
     assert ds.profile_set.values.tolist() == ["lab", "lab", "E1"]
     assert (tmp_path / "g.nc").exists()
+
+
+@pytest.mark.parametrize("alpha,valid", [(3.0, False), (6.0, True)])
+def test_undefined_mpd_is_explained_not_silent(tmp_path, alpha, valid):
+    """Chipseal at the default spike threshold has no valid ISO segment: say so."""
+    from rrm_fast.profiles import captif_paths
+    from rrm_fast.sweep.run import execute, plan
+
+    config = {
+        "output": str(tmp_path / "c.nc"),
+        "tire": {"radius": 0.029, "width": 0.060, "load": 130.67, "speed": 4.31},
+        "rubber": {"K": 3e8, "C": 1e4},
+        "model": {"mu_loc": 1e-3},
+        "profiles": [{"file": str(captif_paths()["station_10"]), "dx": 2e-4,
+                      "spike_alpha": alpha}],
+        "execution": {"scheduler": "synchronous"},
+    }
+    outcome = execute(plan(config, probe=False), quiet=True)
+    ds = outcome.dataset
+    note = str(ds.texture_note.values[0])
+    assert np.isfinite(float(ds.mpd[0])) == valid
+    assert (note == "") == valid
+    if not valid:
+        assert "MPD undefined" in note and "spike_alpha = 3.0" in note
+        assert "station_10: MPD undefined" in outcome.summary()
+    assert ds.texture_note.attrs["long_name"].startswith("why a profile")
