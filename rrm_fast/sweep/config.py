@@ -313,7 +313,7 @@ class Execution(_Strict):
 
 
 class SweepConfig(_Strict):
-    """The validated sweep configuration (see docs/sweep.md, "Configuration reference")."""
+    """The validated sweep configuration (see the README, "Configuration reference")."""
 
     output: str = "grid.nc"
     store_profiles: bool = True
