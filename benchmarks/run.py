@@ -102,7 +102,8 @@ def scaling(repeats):
     """Kernel time against profile length and against window size: fitted exponents."""
     kw = rrm_fast.WS_CONE.kwargs()
     lengths = [0.25, 0.5, 1.0, 2.0, 4.0]
-    t_len = [timed(lambda: run(prepare(road(L), DX, **kw)), repeats)[0] for L in lengths]
+    by_length = [prepare(road(L), DX, **kw) for L in lengths]
+    t_len = [timed(lambda: run(s), repeats)[0] for s in by_length]
     z = road(2.0)
     half = [50, 100, 200, 400, 800]
     car = rrm_fast.CAR.kwargs()  # a radius that admits every window below

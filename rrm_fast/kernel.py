@@ -164,12 +164,12 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
     half_slots : int  k_a
     delta_start : float  warm start of the first load-balance solve [m]
     crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
-        Crr_n(mu) (NaN where locked), delta_n [m], sum F_k [N], crr_moment_n,
-        in-contact / rubber slots, locked element count per mu.
+        Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
+        in-contact / rubber slots, locked element count ([mu, n]).
     """
     n_slots = 2 * half_slots + 1
-    n_steps = crr_t.shape[0]
-    n_mu = crr_t.shape[1]
+    n_mu = crr_t.shape[0]
+    n_steps = crr_t.shape[1]
     target = load / area
     w = np.zeros(z.shape[0] if rolling else n_slots)
     # The road as the rubber meets it: -inf on void samples, so a_k = +inf there.
@@ -237,8 +237,8 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
                     j = first + i
                     if force[i] > 0.0 and locked[q, j + 1] != locked[q, j]:
                         n_locked += 1
-            locked_t[n, q] = n_locked
-            crr_t[n, q] = acc / load if n_locked == 0 else math.nan
+            locked_t[q, n] = n_locked
+            crr_t[q, n] = acc / load if n_locked == 0 else math.nan
 
 
 # ---------------------------------------------------------------------------------------
@@ -249,8 +249,8 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
 def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start):
     """Allocate the per-step outputs and run the compiled time loop.
 
-    Returns a dict of per-step arrays: ``crr`` (N_s, n_mu), ``delta``, ``load``,
-    ``moment``, ``contact`` (N_s,), ``locked`` (N_s, n_mu).
+    Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
+    ``moment``, ``contact`` (N_s,), ``locked`` (n_mu, N_s): one contiguous row per mu.
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
@@ -261,12 +261,12 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
     locked = np.empty((n_mu, z.shape[0] + 1), dtype=np.int64)
     _friction_factors(z, dx, mu, phi, locked)
     out = {
-        "crr": np.empty((n_steps, n_mu)),
+        "crr": np.empty((n_mu, n_steps)),
         "delta": np.empty(n_steps),
         "load": np.empty(n_steps),
         "moment": np.empty(n_steps),
         "contact": np.empty(n_steps),
-        "locked": np.empty((n_steps, n_mu), dtype=np.int64),
+        "locked": np.empty((n_mu, n_steps), dtype=np.int64),
     }
     _roll(z, np.ascontiguousarray(h), np.ascontiguousarray(h_slope),
           np.ascontiguousarray(void), phi, locked, bool(rolling), float(beta), float(area),

@@ -48,12 +48,12 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
     w_slot = np.zeros(n_w)
     w_road = np.zeros(z.size)
     out = {
-        "crr": np.empty((n_steps, mu.size)),
+        "crr": np.empty((mu.size, n_steps)),
         "delta": np.empty(n_steps),
         "load": np.empty(n_steps),
         "moment": np.empty(n_steps),
         "contact": np.empty(n_steps),
-        "locked": np.empty((n_steps, mu.size), dtype=np.int64),
+        "locked": np.empty((mu.size, n_steps), dtype=np.int64),
     }
     for n in range(n_steps):
         centre = k_a + 1 + n
@@ -75,8 +75,8 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
         tangential = force[:, None] * (s[:, None] + mu[None, :]) / den
         locked = (force[:, None] > 0.0) & (den <= 0.0)
         crr = tangential.sum(axis=0) / load
-        out["crr"][n] = np.where(locked.any(axis=0), np.nan, crr)
-        out["locked"][n] = locked.sum(axis=0)
+        out["crr"][:, n] = np.where(locked.any(axis=0), np.nan, crr)
+        out["locked"][:, n] = locked.sum(axis=0)
         out["delta"][n] = delta
         out["load"][n] = force.sum()
         out["moment"][n] = (force * h_slope).sum() / load

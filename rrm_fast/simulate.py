@@ -226,19 +226,19 @@ def _tread(n_samples, dx, groove_pitch, groove_width, n_slots):
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     """MODEL.md "Averaging": drop n_warm steps, average the rest, flag wedge locks."""
     n0 = setup.n_warm
-    crr_t = steps["crr"][n0:]
-    locked = steps["locked"][n0:].sum(axis=0)
+    crr_t = steps["crr"][:, n0:]  # (mu, step): the reductions run along contiguous rows
+    locked = steps["locked"][:, n0:].sum(axis=1)
     wedge = locked > 0
     with np.errstate(invalid="ignore"):
-        crr = np.where(wedge, np.nan, crr_t.mean(axis=0))
-        crr_std = np.where(wedge, np.nan, crr_t.std(axis=0))
+        crr = np.where(wedge, np.nan, crr_t.mean(axis=1))
+        crr_std = np.where(wedge, np.nan, crr_t.std(axis=1))
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
     return Result(
         mu_loc=setup.mu, crr=crr, crr_std=crr_std, locked_steps=locked.astype(np.int64),
         status=status, crr_moment=float(steps["moment"][n0:].mean()),
         contact_fraction=float(steps["contact"][n0:].mean()),
         delta_mean=float(steps["delta"][n0:].mean()), half_slots=setup.window.half_slots,
-        n_warm=n0, n_avg=int(crr_t.shape[0]), delta0=setup.window.delta0, dx=setup.dx,
+        n_warm=n0, n_avg=int(crr_t.shape[1]), delta0=setup.window.delta0, dx=setup.dx,
         steps=steps if keep_steps else None,
     )
 
@@ -292,7 +292,7 @@ def to_dataset(result: Result, params: dict | None = None):
         n_steps = s["delta"].shape[0]
         x = (result.half_slots + 1 + np.arange(n_steps)) * result.dx
         ds = ds.assign(
-            crr_t=(("step", "mu_loc"), s["crr"]),
+            crr_t=(("step", "mu_loc"), s["crr"].T),
             delta_t=(("step",), s["delta"]),
             load_t=(("step",), s["load"]),
         ).assign_coords(step=np.arange(n_steps), x=("step", x))

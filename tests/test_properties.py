@@ -142,11 +142,11 @@ def test_averaging_drops_exactly_n_warm_steps(ws, sine):
     r = compute(sine, DX, timeseries=True, **dict(ws, mu_loc=[0.0, 1e-3]))
     # one window plus five relaxation times: ceil(5 C V / (K dx))
     assert r.n_warm == 2 * r.half_slots + 1 + math.ceil(5 * ws["C"] * ws["speed"] / (ws["K"] * DX))
-    tail = r.steps["crr"][r.n_warm:]
-    np.testing.assert_array_equal(r.crr, tail.mean(axis=0))
-    np.testing.assert_array_equal(r.crr_std, tail.std(axis=0))
+    tail = r.steps["crr"][:, r.n_warm:]
+    np.testing.assert_array_equal(r.crr, tail.mean(axis=1))
+    np.testing.assert_array_equal(r.crr_std, tail.std(axis=1))
     assert r.delta_mean == r.steps["delta"][r.n_warm:].mean()
-    assert r.n_avg == tail.shape[0]
+    assert r.n_avg == tail.shape[1]
 
 
 def test_exact_integer_warmup_does_not_round_up(ws):
