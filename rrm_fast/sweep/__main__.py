@@ -42,7 +42,8 @@ def build_parser() -> argparse.ArgumentParser:
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("config", help="the sweep configuration (YAML); paths in it are "
-                                       "relative to its directory (see the README, "Configuration reference")")
+                                       "relative to its directory (see the README's "
+                                       "'Configuration reference')")
     parser.add_argument("--output", "-o", metavar="PATH",
                         help="NetCDF file to write (overrides 'output:' of the config; "
                              "relative to the current directory)")
