@@ -251,18 +251,29 @@ def _progress(total, quiet, restored):
 
 def _local_cluster(workers):
     import logging
+    import signal
+    import threading
 
     from distributed import LocalCluster
 
-    return LocalCluster(
-        n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-        # distributed still serves the HTTP routes with dashboard_address=None (dask/
-        # distributed issues 7207, 8136), on port 8787 and clashing with any other
-        # cluster; a random loopback port is the way to keep it out of the way.
-        dashboard_address="127.0.0.1:0",
-        env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-        silence_logs=logging.ERROR,
-    )
+    # Worker processes inherit an ignored SIGINT (Python keeps SIG_IGN at start-up), so a
+    # Ctrl-C reaches only the client, which saves what is done and shuts them down;
+    # otherwise every worker prints its own KeyboardInterrupt traceback.
+    main = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        return LocalCluster(
+            n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+            # distributed still serves the HTTP routes with dashboard_address=None (dask/
+            # distributed issues 7207, 8136), on port 8787 and clashing with any other
+            # cluster; a random loopback port is the way to keep it out of the way.
+            dashboard_address="127.0.0.1:0",
+            env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
+            silence_logs=logging.ERROR,
+        )
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, previous)
 
 
 def _connect(address, timeout):

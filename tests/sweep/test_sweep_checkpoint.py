@@ -117,3 +117,34 @@ def test_execution_settings_do_not_change_the_key(small_config, tmp_path):
     b = sweep.plan(sweep.load_config(small_config, base_dir=tmp_path), workers=7,
                    scheduler="local", output=tmp_path / "elsewhere.nc", probe=False)
     assert a.key == b.key
+
+
+@pytest.mark.parametrize("scheduler", ["synchronous", "local"])
+def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, scheduler):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) keeps the work."""
+    c = slow_config(small_config)
+    c["output"] = "interrupted.nc"
+    c["execution"]["scheduler"] = scheduler
+    if scheduler == "local":
+        c["execution"]["workers"] = 2
+    path = tmp_path / "interrupted.yaml"
+    path.write_text(yaml.safe_dump(c))
+    parts = tmp_path / "interrupted.nc.parts"
+    proc = subprocess.Popen([sys.executable, "-m", "rrm_fast.sweep", str(path), "--quiet"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while len(list(parts.glob("cells-*.npz"))) < 3:
+        assert proc.poll() is None, "the sweep ended before it could be interrupted"
+        assert time.time() < deadline
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert "interrupted" in err and "rerun the same command" in err
+    saved = shard_cells(parts)
+    assert 0 < saved < 3 * 4 * 5 * 2
+    rerun = run_cli(path)
+    assert rerun.returncode == 0, rerun.stderr
+    assert f"{saved} cells restored" in rerun.stderr
