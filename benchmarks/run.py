@@ -156,6 +156,8 @@ def main(argv=None):
                    help="repeats of the (slow) numpy version (default 3)")
     p.add_argument("--length", type=float, default=2.0, help="profile length [m] (default 2)")
     p.add_argument("--no-sweep", action="store_true", help="skip the end-to-end sweep figures")
+    p.add_argument("--sweep-repeats", type=int, default=3,
+                   help="runs of each sweep figure, median reported (default 3; about 3 min each)")
     p.add_argument("--quick", action="store_true",
                    help="short profile and few repeats: a smoke test, not a measurement")
     p.add_argument("--out", type=Path, default=HERE, help="folder for results.json/.md")
@@ -163,15 +165,18 @@ def main(argv=None):
     if args.quick:
         args.repeats, args.numpy_repeats, args.length = 2, 1, 0.5
     res = {"machine": machine(), "kernel": []}
-    for case in CASES:
-        for mu in ([1e-3], TEN_MU):
-            k = kernel_case(case, args.length, mu, args.repeats,
-                            args.numpy_repeats if len(mu) == 1 else 0)
-            res["kernel"].append(k)
-            print(json.dumps(k), flush=True)
+    # the WS preset on 200 mm (the core engine's speed figure), then each case at --length
+    runs = [("ws_cone", 0.2, [1e-3])] + [(c, args.length, mu) for c in CASES
+                                         for mu in ([1e-3], TEN_MU)]
+    for case, length, mu in runs:
+        k = kernel_case(case, length, mu, args.repeats,
+                        args.numpy_repeats if len(mu) == 1 else 0)
+        res["kernel"].append(k)
+        print(json.dumps(k), flush=True)
+    long = [k for k in res["kernel"] if k["length_m"] == args.length]
     res["mu_cost"] = {
-        case: next(k["kernel_s"] for k in res["kernel"] if k["case"] == case and k["n_mu"] == 10)
-        / next(k["kernel_s"] for k in res["kernel"] if k["case"] == case and k["n_mu"] == 1)
+        case: next(k["kernel_s"] for k in long if k["case"] == case and k["n_mu"] == 10)
+        / next(k["kernel_s"] for k in long if k["case"] == case and k["n_mu"] == 1)
         for case in CASES
     }
     res["scaling"] = scaling(max(2, args.repeats // 2))
@@ -179,7 +184,7 @@ def main(argv=None):
     if not args.no_sweep:
         from .sweep_bench import sweep_figures
 
-        res["sweep"] = sweep_figures(quick=args.quick)
+        res["sweep"] = sweep_figures(quick=args.quick, repeats=args.sweep_repeats)
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     (args.out / "results.md").write_text(markdown(res))

@@ -4,7 +4,7 @@ Cells per second for the bundled default config and for a larger grid (>= 10,000
 about a minute on one worker) with 1 and 2 local workers; start-up (cluster, imports,
 loading the compiled kernel) is the wall time of a one-cell sweep on the same scheduler,
 reported apart and subtracted (the best of two, after one run that pays this process's
-imports). Peak memory is the largest sum of the resident set sizes of
+imports). Each sweep figure is the run of median wall time among three. Peak memory is the largest sum of the resident set sizes of
 this process and all its children (the dask workers), sampled every 0.2 s.
 """
 
@@ -114,21 +114,32 @@ def _run(config, workers, tmp):
             "failed": outcome.n_failed}
 
 
-def sweep_figures(quick=False) -> dict:
+def _median_run(config, workers, tmp, repeats):
+    """The run of median wall time among ``repeats`` (all walls kept)."""
+    runs = sorted((_run(config, workers, tmp) for _ in range(repeats)),
+                  key=lambda r: r["wall_s"])
+    r = dict(runs[len(runs) // 2])
+    r["walls_s"] = [x["wall_s"] for x in runs]
+    r["peak_rss_bytes"] = max(x["peak_rss_bytes"] for x in runs)
+    return r
+
+
+def sweep_figures(quick=False, repeats=3) -> dict:
     """Run the end-to-end figures; returns a dict with a ``markdown`` paragraph."""
     res = {}
+    repeats = 1 if quick else repeats
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         _run(one_cell_config(tmp / "one.nc"), 1, tmp)  # imports, numba cache: not start-up
         startup = {w: min(_run(one_cell_config(tmp / "one.nc"), w, tmp)["wall_s"]
                           for _ in range(2)) for w in (1, 2)}
         res["startup_s"] = startup
-        default = _run(ROOT / "configs" / "grid.yaml", 2, tmp)
+        default = _median_run(ROOT / "configs" / "grid.yaml", 2, tmp, repeats)
         default["cells_per_s"] = default["cells"] / (default["wall_s"] - startup[2])
         res["default"] = default
         large = {}
         for w in (1, 2):
-            r = _run(large_config(tmp / "large.nc", quick=quick), w, tmp)
+            r = _median_run(large_config(tmp / "large.nc", quick=quick), w, tmp, repeats)
             r["compute_wall_s"] = r["wall_s"] - startup[w]
             r["cells_per_s"] = r["cells"] / r["compute_wall_s"]
             # share of the workers' time (after start-up) not spent computing cells
@@ -150,5 +161,9 @@ def sweep_figures(quick=False) -> dict:
         f"{r['cells_per_s']:.0f} | {100 * r['outside_compute']:.1f} % | "
         f"{r['peak_rss_bytes'] / 2**20:.0f} MiB |" for w, r in ((1, l1), (2, l2))
     ] + ["", f"Two workers turn {speedup:.2f}x the cells per second of one on the large grid "
-             "(start-up excluded; it is the wall time of a one-cell sweep)."])
+             "(start-up excluded; it is the wall time of a one-cell sweep). Sweep rows are "
+             f"the median of {repeats} runs; their wall times: default "
+             + ", ".join(f"{x:.1f}" for x in d["walls_s"]) + " s; large grid, 1 worker "
+             + ", ".join(f"{x:.1f}" for x in l1["walls_s"]) + " s; 2 workers "
+             + ", ".join(f"{x:.1f}" for x in l2["walls_s"]) + " s."])
     return res
