@@ -38,7 +38,7 @@ __all__ = ["Outcome", "Plan", "execute", "plan", "run_sweep"]
 
 MIN_TASK_SECONDS = 0.2  # below this, scheduling costs stop being small
 TASKS_PER_WORKER = 8
-PROBE_COST = 5e7  # enough for balance across workers and fine-grained checkpoints
+PROBE_COST = 1e7  # about 10 ms: per-call overheads (~0.3 ms) stay small, the probe short
 
 
 @dataclass
@@ -218,7 +218,7 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
 def _probe(grid, costs, invalid):
     """Element-steps per second of this machine, timing one cell.
 
-    The cell is the largest one under PROBE_COST element-steps (about 0.1 s), so that
+    The cell is the largest one under PROBE_COST element-steps (about 10 ms), so that
     per-call overheads do not dominate and the probe stays short.
     """
     valid = np.flatnonzero(costs > 0)
