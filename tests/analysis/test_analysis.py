@@ -221,3 +221,29 @@ def test_open_result_round_trip_and_errors(result_file, tmp_path):
     bad.write_text("not netcdf")
     with pytest.raises(RRMError, match="cannot be read"):
         analysis.open_result(bad)
+
+
+def test_sobol_indices_of_a_real_salib_points_sweep(tmp_path):
+    """SALib sample -> points: of a config -> sweep -> Sobol indices, end to end."""
+    pytest.importorskip("SALib")
+    import rrm_fast.sweep as sweep
+
+    problem = {"names": ["C", "K"], "bounds": [[0.0, 3e4], [1e8, 1e9]]}
+    points = analysis.sobol_points(problem, 8, calc_second_order=False, log=["K"])
+    config = {
+        "output": str(tmp_path / "sobol.nc"),
+        "tire": {"radius": 0.029, "width": 0.060, "load": 130.67, "speed": 4.31},
+        "rubber": {"K": 3e8, "C": 1e4},
+        "model": {"mu_loc": 1e-3},
+        "profiles": [{"surrogate": "E2", "length": 0.1, "dx": 1e-4, "seed": 1}],
+        "points": points,
+        "execution": {"scheduler": "synchronous"},
+    }
+    ds = sweep.run(config)
+    assert ds.sizes["point"] == 8 * 4 and (ds.status == 0).all()
+    s = analysis.sobol_indices(ds, parameters=["C", "K"], calc_second_order=False)
+    st = s["ST"].squeeze()
+    assert set(s["parameter"].values) == {"C", "K"}
+    # on this road Crr depends strongly on the damping C: it must carry a total index
+    assert float(st.sel(parameter="C")) > 0.2
+    assert np.all(np.isfinite(st.values))
