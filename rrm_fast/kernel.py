@@ -26,30 +26,33 @@ from numba import njit
 
 
 @njit(nogil=True, cache=True)
-def _friction_factors(z, dx, mu, phi, locked):
+def _friction_factors(z, dx, mu, start, phi, locked):
     """Eq. 2 factor per road sample and mu: phi = (s + mu) / (1 - mu s).
 
-    s_j = (z_{j+1} - z_{j-1}) / (2 dx) is the slope of the pseudo smooth inclined plane.
-    Where 1 - mu s <= 0 the element would be wedge-locked: phi is set to 0 and
-    ``locked[q, j + 1]`` counts it in a running sum (``locked[q, j]`` is the number of
-    locking samples below j), so that a window's lock count costs two reads.
+    Fills ``phi[q, i]`` for the road samples j = start + i, i < phi.shape[1] (clipped to
+    the samples that have two neighbours). s_j = (z_{j+1} - z_{j-1}) / (2 dx) is the slope
+    of the pseudo smooth inclined plane. Where 1 - mu s <= 0 the element would be
+    wedge-locked: phi is set to 0 and counted in the running sum ``locked[q, i + 1]``
+    (``locked[q, i]`` is the number of locking samples before i), so that a window's
+    lock count costs two reads.
     """
     m = z.shape[0]
     for q in range(mu.shape[0]):
         locked[q, 0] = 0
         count = 0
-        for j in range(m):
+        for i in range(phi.shape[1]):
+            j = start + i
             if 0 < j < m - 1:
                 s = (z[j + 1] - z[j - 1]) / (2.0 * dx)
                 den = 1.0 - mu[q] * s
                 if den > 0.0:
-                    phi[q, j] = (s + mu[q]) / den
+                    phi[q, i] = (s + mu[q]) / den
                 else:
-                    phi[q, j] = 0.0
+                    phi[q, i] = 0.0
                     count += 1
             else:
-                phi[q, j] = 0.0
-            locked[q, j + 1] = count
+                phi[q, i] = 0.0
+            locked[q, i + 1] = count
 
 
 # Reassociation lets LLVM vectorise the sums over slots; it changes only rounding (the
@@ -111,6 +114,8 @@ def _solve_load(a, target, d):
 def _tangential_sums(force, phi, first, sums):
     """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
 
+    ``first`` is the column of the window's first road sample in the factor table.
+
     Four mu values share each pass over the forces (0.08 against 0.10 ns per slot and mu
     for one at a time); sums[0] is left to the caller, which fuses it with the update.
     """
@@ -147,8 +152,8 @@ def _tangential_sums(force, phi, first, sums):
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
-def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slots, delta_start,
-          crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
+def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
+          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
 
     Parameters
@@ -156,13 +161,16 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
     z : float64[M]  road heights [m]
     h, h_slope : float64[N_w]  tire height h_k [m] and h'(xi_k) [1] per slot
     void : float64[M]  0 on rubber road samples, +inf on groove (void) samples
-    phi, locked : Eq. 2 factors and running lock counts from ``_friction_factors``
+    mu : float64[n_mu]  local friction coefficients
+    dx : float  profile spacing [m]
     rolling : bool  True: state per road sample; False (``patch``): state per slot
     beta : float  C / (C + K dt) [1]
     area : float  A = l dx (K + C / dt) [N m-1]
     load : float  W [N]
     half_slots : int  k_a
     delta_start : float  warm start of the first load-balance solve [m]
+    chunk : int  steps per block of the Eq. 2 factor table (kept small enough to stay in
+        cache: a table over a whole long profile made ten mu values cost 2.6x one)
     crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
         Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
         in-contact / rubber slots, locked element count ([mu, n]).
@@ -184,10 +192,20 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
     a = np.empty(n_slots)
     force = np.empty(n_slots)
     sums = np.empty(n_mu)
+    # Eq. 2 factors of the road samples the next `chunk` steps meet, from sample `start`
+    phi = np.empty((n_mu, chunk + n_slots - 1))
+    locked = np.empty((n_mu, chunk + n_slots), dtype=np.int64)
+    # Crr_n and lock counts of the block, step-major, copied to the (mu, step) outputs
+    # when the block ends: one write stream instead of two per mu value
+    crr_block = np.empty((chunk, n_mu))
+    locked_block = np.empty((chunk, n_mu), dtype=np.int64)
     d = delta_start
     for n in range(n_steps):
         first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
         last = first + n_slots
+        o = n % chunk  # the window's first sample in the factor table
+        if o == 0:
+            _friction_factors(z, dx, mu, first, phi, locked)
         w_off = first if rolling else 0
         zn = road[first:last]
         wn = w[w_off:w_off + n_slots]
@@ -204,7 +222,7 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
         d = _newton(a, target, d, count, total)  # Eq. 3
         # F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A; Eq. 4 for
         # the first mu and the moment in the same pass.
-        phi0 = phi[0, first:last]
+        phi0 = phi[0, o:o + n_slots]
         total = 0.0
         acc = 0.0
         in_contact = 0
@@ -228,17 +246,22 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
         contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
         sums[0] = acc
-        _tangential_sums(force, phi, first, sums)
+        _tangential_sums(force, phi, o, sums)
         for q in range(n_mu):
             acc = sums[q]
             n_locked = 0
-            if locked[q, last] != locked[q, first]:
+            if locked[q, o + n_slots] != locked[q, o]:
                 for i in range(n_slots):
-                    j = first + i
-                    if force[i] > 0.0 and locked[q, j + 1] != locked[q, j]:
+                    if force[i] > 0.0 and locked[q, o + i + 1] != locked[q, o + i]:
                         n_locked += 1
-            locked_t[q, n] = n_locked
-            crr_t[q, n] = acc / load if n_locked == 0 else math.nan
+            locked_block[o, q] = n_locked
+            crr_block[o, q] = acc / load if n_locked == 0 else math.nan
+        if o == chunk - 1 or n == n_steps - 1:
+            start = n - o
+            for q in range(n_mu):
+                for i in range(o + 1):
+                    crr_t[q, start + i] = crr_block[i, q]
+                    locked_t[q, start + i] = locked_block[i, q]
 
 
 # ---------------------------------------------------------------------------------------
@@ -246,7 +269,11 @@ def _roll(z, h, h_slope, void, phi, locked, rolling, beta, area, load, half_slot
 # ---------------------------------------------------------------------------------------
 
 
-def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start):
+CHUNK = 1024  # steps per block of the Eq. 2 factor table
+
+
+def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start,
+               chunk=CHUNK):
     """Allocate the per-step outputs and run the compiled time loop.
 
     Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
@@ -257,9 +284,6 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
     half_slots = (h.shape[0] - 1) // 2
     n_steps = z.shape[0] - 2 * half_slots - 2
     n_mu = mu.shape[0]
-    phi = np.empty((n_mu, z.shape[0]))
-    locked = np.empty((n_mu, z.shape[0] + 1), dtype=np.int64)
-    _friction_factors(z, dx, mu, phi, locked)
     out = {
         "crr": np.empty((n_mu, n_steps)),
         "delta": np.empty(n_steps),
@@ -269,7 +293,7 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
         "locked": np.empty((n_mu, n_steps), dtype=np.int64),
     }
     _roll(z, np.ascontiguousarray(h), np.ascontiguousarray(h_slope),
-          np.ascontiguousarray(void), phi, locked, bool(rolling), float(beta), float(area),
-          float(load), int(half_slots), float(delta_start),
+          np.ascontiguousarray(void), mu, float(dx), bool(rolling), float(beta), float(area),
+          float(load), int(half_slots), float(delta_start), int(chunk),
           out["crr"], out["delta"], out["load"], out["moment"], out["contact"], out["locked"])
     return out

@@ -43,7 +43,7 @@ def test_friction_factors_central_slope_and_locks():
     mu = np.array([0.0, 0.5])
     phi = np.empty((2, 6))
     locked = np.empty((2, 7), dtype=np.int64)
-    _friction_factors(z, dx, mu, phi, locked)
+    _friction_factors(z, dx, mu, 0, phi, locked)
     s = np.array([0.0, 1.0, 3.0, 2.0, -1.0, 0.0])  # (z[j+1] - z[j-1]) / (2 dx), ends unused
     np.testing.assert_allclose(phi[0, 1:-1], s[1:-1])
     # mu = 0.5: 1 - mu s <= 0 at s = 3 and s = 2 (exactly 0): locked, phi 0
@@ -52,6 +52,36 @@ def test_friction_factors_central_slope_and_locks():
     np.testing.assert_allclose(phi[1, 1:-1], want[1:-1])
     assert locked[1].tolist() == [0, 0, 0, 1, 2, 2, 2]
     assert locked[0].tolist() == [0] * 7
+
+
+def test_friction_factors_of_a_block_start_anywhere():
+    z = np.random.default_rng(3).normal(size=50)
+    mu = np.array([0.0, 0.4])
+    whole, whole_locked = np.empty((2, 50)), np.empty((2, 51), dtype=np.int64)
+    _friction_factors(z, 0.5, mu, 0, whole, whole_locked)
+    part, part_locked = np.empty((2, 20)), np.empty((2, 21), dtype=np.int64)
+    _friction_factors(z, 0.5, mu, 37, part, part_locked)  # runs past the end: zeros
+    np.testing.assert_array_equal(part[:, :12], whole[:, 37:49])
+    assert not part[:, 12:].any()
+    np.testing.assert_array_equal(part_locked[:, :13], whole_locked[:, 37:50] - whole_locked[:, 37:38])
+
+
+@pytest.mark.parametrize("chunk", [1, 5, 333])
+def test_factor_table_blocks_do_not_change_results(sine, ws, chunk):
+    """The Eq. 2 table is built block by block; block edges must not show (locks too)."""
+    from rrm_fast.kernel import CHUNK, run_kernel
+    from rrm_fast.simulate import prepare
+
+    z = sine.copy()
+    z[2000:2004] += 0.6e-3
+    s = prepare(z, 5e-5, **dict(ws, mu_loc=(0.0, 1e-3, 0.3, 0.5, 0.01), geometry="circle",
+                                contact_length=12e-3, groove_pitch=3e-3, groove_width=0.5e-3))
+    w = s.window
+    args = (s.z, w.h, w.h_slope, s.void, s.mu, s.dx, s.rolling, s.beta, s.area, s.load, 0.0)
+    ref, got = run_kernel(*args, chunk=CHUNK), run_kernel(*args, chunk=chunk)
+    assert ref["locked"].sum() > 0
+    for key in ref:
+        np.testing.assert_array_equal(got[key], ref[key], err_msg=key)
 
 
 # --- the whole time loop against the numpy version --------------------------------------
