@@ -1,8 +1,8 @@
 """The floor loop: the least any RRM step must do, compiled like the kernel.
 
-For each step: read the state, form the interference, write the state, accumulate
-(issue "Benchmark suite", item 3). ``floor_fast`` uses the kernel's fastmath flags (so
-its sums vectorise as the kernel's do); ``floor_strict`` is plain IEEE order.
+For each step: read the state, form the interference, write the state, accumulate.
+``floor_fast`` uses the kernel's fastmath flags (so its sums vectorise as the kernel's
+do); ``floor_strict`` is plain IEEE order.
 """
 
 from numba import njit

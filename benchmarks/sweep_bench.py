@@ -1,4 +1,4 @@
-"""End-to-end sweep figures for the benchmark suite (items 4 and 5 of its issue).
+"""End-to-end sweep figures for the benchmark suite.
 
 Cells per second for the bundled default config and for a larger grid (>= 10,000 cells,
 about a minute on one worker) with 1 and 2 local workers; start-up (cluster, imports,

@@ -1,8 +1,8 @@
 """rrm_fast: the Rolling Resistance Model of Kane, Riahi and Do (Coatings 2021, 11, 538).
 
-A 2-D tire whose tread is a row of Kelvin-Voigt elements rolls over a road profile; see
-MODEL.md-derived docs in the README. ``simulate`` is the entry point of the model;
-``rrm_fast.sweep`` runs grids of it.
+A 2-D tire whose tread is a row of Kelvin-Voigt elements rolls over a road profile; the
+model is specified in MODEL.md and summarised in the README. ``simulate`` is the entry
+point of the model; ``rrm_fast.sweep`` runs grids of it.
 """
 
 from .errors import ConfigError, ParameterError, ProfileError, RRMError, RRMWarning
