@@ -77,6 +77,17 @@ def _paragraph(text: str) -> str:
                          break_long_words=False)
 
 
+def _workers_at(p) -> int:
+    """Connect to the plan's tcp:// scheduler (ConfigError naming it if nobody answers)."""
+    from .run import _connect
+
+    client = _connect(p.scheduler, p.config.execution.connect_timeout)
+    try:
+        return len(client.scheduler_info().get("workers", {}))
+    finally:
+        client.close()
+
+
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     args = build_parser().parse_args(argv)
@@ -98,6 +109,8 @@ def main(argv=None) -> int:
             p.config.execution.connect_timeout = args.connect_timeout
         if args.dry_run:
             print(p.describe())
+            if p.scheduler.startswith("tcp://"):
+                print(f"scheduler: {p.scheduler} answers with {_workers_at(p)} worker(s)")
             print("dry run: nothing computed.")
             return 0
         outcome = execute(p, fresh=args.fresh, quiet=args.quiet)

@@ -108,3 +108,19 @@ def test_unreachable_scheduler_is_named(small_config, tmp_path, capsys):
     assert f"tcp://127.0.0.1:{port}" in err and "no dask scheduler answers" in err
     assert "Traceback" not in err
     assert time.time() - t0 < 30
+
+
+def test_dry_run_checks_a_tcp_scheduler(small_config, tmp_path, capsys, dask_cluster):
+    import yaml
+
+    from rrm_fast.sweep.__main__ import main
+
+    path = tmp_path / "sweep.yaml"
+    path.write_text(yaml.safe_dump(small_config))
+    assert main([str(path), "--scheduler", dask_cluster, "--dry-run"]) == 0
+    out = capsys.readouterr().out
+    assert f"scheduler: {dask_cluster} answers with 2 worker(s)" in out
+    assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
+    dead = f"tcp://127.0.0.1:{free_port()}"
+    assert main([str(path), "--scheduler", dead, "--dry-run", "--connect-timeout", "1"]) == 2
+    assert "no dask scheduler answers" in capsys.readouterr().err
