@@ -412,6 +412,9 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     def on_task_error(task, message):
         results.fail(task.cells, message)
 
+    if tasks and p.scheduler.startswith("tcp://"):
+        # a dead address is reported before a progress bar is drawn
+        _connect(p.scheduler, p.config.execution.connect_timeout).close()
     progress = _progress(len(tasks), quiet, restored)
     try:
         n_workers, phase = (_run_tasks(p, tasks, on_result, on_task_error, progress, log)

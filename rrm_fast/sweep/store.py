@@ -162,11 +162,11 @@ class Checkpoint:
         Raises
         ------
         rrm_fast.errors.ConfigError
-            The directory belongs to another config, other inputs or another version
-            (and ``fresh`` is False).
+            The directory holds results of another config, other inputs or another
+            version (and ``fresh`` is False). One without results is started afresh.
         """
-        if fresh and self.dir.exists():
-            shutil.rmtree(self.dir)
+        if self.dir.exists() and (fresh or not any(self.dir.glob("cells-*.npz"))):
+            shutil.rmtree(self.dir)  # asked to, or it holds no finished work to protect
         if self.dir.exists():
             try:
                 found = json.loads(self.manifest.read_text()).get("key")

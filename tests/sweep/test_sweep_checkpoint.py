@@ -101,8 +101,11 @@ def test_resume_in_process_and_mismatch_refused(small_config, tmp_path):
     for var in VALUES:
         np.testing.assert_array_equal(out.dataset[var].values, fresh[var].values)
 
-    # a checkpoint of another config is refused, then discarded with fresh=True
+    # a checkpoint (with finished work) of another config is refused, then discarded
+    # with fresh=True
     ck.open()
+    ck.save(compute_cells(prof.z, prof.dx, [p.grid.cell(int(i))[1] for i in task.cells],
+                          task.cells))
     changed = copy.deepcopy(small_config)
     changed["rubber"]["C"] = 2e4
     changed["sweep"].pop("C")
@@ -148,3 +151,13 @@ def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, scheduler):
     rerun = run_cli(path)
     assert rerun.returncode == 0, rerun.stderr
     assert f"{saved} cells restored" in rerun.stderr
+
+
+def test_checkpoint_without_results_is_started_afresh(small_config, tmp_path):
+    """A run that died before its first task (a dead scheduler, say) protects nothing."""
+    from rrm_fast.sweep import store
+
+    p = sweep.plan(sweep.load_config(small_config, base_dir=tmp_path))
+    store.Checkpoint(p.output, "another-key").open()  # a manifest, no shards
+    out = sweep.execute(p)
+    assert out.restored_cells == 0 and out.computed_cells == p.grid.n_cells
