@@ -378,10 +378,8 @@ def contact(ds, profile=None, sel=None, *, step=None, path=None):
     cell.pop("mu_loc", None)
     z, dx = analysis.profile_heights(ds, profile)
     kwargs = analysis.cell_parameters(_point(ds, cell), _no_point(cell))
-    ka = int(_half_slots(ds, profile, cell, z, dx, kwargs))
-    n_steps = z.size - 2 * ka - 2
-    step = n_steps // 2 if step is None else int(step)
     out = contact_forces(z, dx, step, **kwargs)
+    step = out["step"]
     x_mm = np.arange(z.size) * dx * 1e3
     xw = out["x"] * 1e3
     fig, axes = plt.subplots(3, 1, figsize=(8.0, 8.0),
@@ -427,20 +425,6 @@ def _point(ds, cell):
 
 def _no_point(cell):
     return {k: v for k, v in cell.items() if k != "point"}
-
-
-def _half_slots(ds, profile, cell, z, dx, kwargs):
-    """k_a of the cell: from the result if stored, else from step 1."""
-    if "half_slots" in ds:
-        one = _select(ds, {k: v for k, v in cell.items() if k != "mu_loc"})
-        hs = one["half_slots"]
-        if "profile" in hs.dims:
-            hs = hs.sel(profile=profile)
-        if hs.ndim == 0:
-            return int(hs)
-    from .simulate import prepare
-
-    return prepare(z, dx, **kwargs).window.half_slots
 
 
 def crr_series(ds, profile=None, sel=None, *, path=None):

@@ -359,18 +359,20 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
     return to_dataset(result)
 
 
-def contact_forces(z, dx, step, **params):
+def contact_forces(z, dx, step=None, **params):
     """The element forces under the tire at one step, for plots of the contact.
 
     Runs the numpy reference up to ``step`` (only the profile it needs), so it is slow
-    but independent of the kernel. ``params`` are those of :func:`simulate`.
+    but independent of the kernel. ``step`` defaults to the middle step; ``params`` are
+    those of :func:`simulate`.
 
     Returns
     -------
     dict
         ``xi`` slot positions from the tire centre [m], ``x`` their road positions [m],
         ``force`` F_k [N], ``pressure`` F_k / (l dx) [Pa], ``road`` z under the slots [m],
-        ``delta`` [m] and ``tire``, the undeformed tire surface h_k - delta in road heights [m].
+        ``delta`` [m], ``tire``, the undeformed tire surface h_k - delta in road heights
+        [m], and ``step``.
     """
     from .reference import roll_reference
 
@@ -378,7 +380,7 @@ def contact_forces(z, dx, step, **params):
     w = setup.window
     k_a = w.half_slots
     n_steps = setup.z.size - 2 * k_a - 2
-    step = int(step)
+    step = n_steps // 2 if step is None else int(step)
     if not 0 <= step < n_steps:
         raise ParameterError(f"step = {step} is outside 0..{n_steps - 1} for this profile.")
     stop = step + 2 * k_a + 3
@@ -397,4 +399,5 @@ def contact_forces(z, dx, step, **params):
         "road": setup.z[j],
         "delta": delta,
         "tire": w.h - delta,
+        "step": step,
     }

@@ -57,3 +57,10 @@ def test_contact_forces_balance_the_load(sine, ws):
     ds = rrm_fast.simulate(sine, DX, timeseries=True, **ws)
     assert c["delta"] == pytest.approx(float(ds.delta_t[500]), rel=1e-12)
     assert c["xi"].size == 271 and (c["pressure"] >= 0).all()
+
+
+def test_contact_forces_default_to_the_middle_step(sine, ws):
+    from rrm_fast.simulate import contact_forces
+
+    c = contact_forces(sine, DX, **ws)
+    assert c["step"] == (sine.size - 2 * 135 - 2) // 2
