@@ -269,7 +269,10 @@ def _local_cluster(workers):
             # cluster; a random loopback port is the way to keep it out of the way.
             dashboard_address="127.0.0.1:0",
             env={"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"},
-            silence_logs=logging.ERROR,
+            # only critical worker logs: a Ctrl-C or the end of a run can catch a worker
+            # mid-transfer, and its CommClosedError traceback is noise; a task that fails
+            # reaches the client through its future and is reported there
+            silence_logs=logging.CRITICAL,
         )
     finally:
         if main:
