@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import rrm_fast
-from rrm_fast.simulate import prepare, run
+from rrm_fast.model import prepare, run
 
 from .floor import floor_fast, floor_strict
 

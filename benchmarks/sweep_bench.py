@@ -102,7 +102,7 @@ def one_cell_config(output):
 
 
 def _run(config, workers, tmp):
-    from rrm_fast.sweep.run import execute, plan
+    from rrm_fast.sweep.execute import execute, plan
 
     with PeakMemory() as mem:
         t0 = time.perf_counter()

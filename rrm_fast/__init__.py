@@ -7,7 +7,7 @@ point of the model; ``rrm_fast.sweep`` runs grids of it.
 
 from .errors import ConfigError, ParameterError, ProfileError, RRMError, RRMWarning
 from .params import CAR, PRESETS, WS_CONE, Preset
-from .simulate import simulate
+from .model import simulate
 
 __version__ = "0.1.0"
 

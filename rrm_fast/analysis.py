@@ -242,7 +242,7 @@ def simulate_cell(ds, profile, sel: dict | None = None, *, timeseries=False, **o
     xarray.Dataset
         What ``rrm_fast.simulate`` returns.
     """
-    from .simulate import simulate
+    from .model import simulate
 
     z, dx = profile_heights(ds, profile)
     kwargs = cell_parameters(ds, sel, **overrides)
@@ -905,7 +905,7 @@ def _resimulator(ds, axes, transforms, by, meas, var):
 
 def _simulated_crr(z, dx, kwargs):
     """Crr of one simulation at the first mu_loc; NaN where the model refuses the cell."""
-    from .simulate import simulate
+    from .model import simulate
 
     try:
         return float(np.atleast_1d(simulate(z, dx, **kwargs)["crr"].values)[0])

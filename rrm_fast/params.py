@@ -48,7 +48,7 @@ class Preset:
 
     def simulate(self, z, dx, **overrides):
         """Run :func:`rrm_fast.simulate` on profile ``z`` [m] at spacing ``dx`` [m]."""
-        from .simulate import simulate
+        from .model import simulate
 
         return simulate(z, dx, **self.kwargs(**overrides))
 

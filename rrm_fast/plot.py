@@ -371,7 +371,7 @@ def contact(ds, profile=None, sel=None, *, step=None, path=None):
     -------
     matplotlib.figure.Figure
     """
-    from .simulate import contact_forces
+    from .model import contact_forces
 
     profile = _profile_choice(ds, profile)
     cell = default_cell(ds, sel)

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from rrm_fast.kernel import _friction_factors, _solve_load
 from rrm_fast.reference import solve_load_sorted
-from rrm_fast.simulate import compute
+from rrm_fast.model import compute
 
 
 # --- the load-balance solve of one step (Eq. 3) ------------------------------------------
@@ -70,7 +70,7 @@ def test_friction_factors_of_a_block_start_anywhere():
 def test_factor_table_blocks_do_not_change_results(sine, ws, chunk):
     """The Eq. 2 table is built block by block; block edges must not show (locks too)."""
     from rrm_fast.kernel import CHUNK, run_kernel
-    from rrm_fast.simulate import prepare
+    from rrm_fast.model import prepare
 
     z = sine.copy()
     z[2000:2004] += 0.6e-3

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 from scipy.optimize import brentq
 
 import rrm_fast
-from rrm_fast.simulate import compute
+from rrm_fast.model import compute
 
 from model_cases import DX, sine_profile
 
@@ -158,7 +158,7 @@ def test_exact_integer_warmup_does_not_round_up(ws):
 
 def test_grooves_follow_road_samples(ws):
     """Road sample j meets rubber iff (j mod P) >= G; contact fraction counts rubber only."""
-    from rrm_fast.simulate import prepare
+    from rrm_fast.model import prepare
 
     s = prepare(np.zeros(2000), DX, **dict(ws, groove_pitch=4e-3, groove_width=1e-3))
     j = np.arange(2000)

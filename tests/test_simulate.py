@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import rrm_fast
-from rrm_fast.simulate import compute
+from rrm_fast.model import compute
 
 from model_cases import DX
 
@@ -50,7 +50,7 @@ def test_presets(sine):
 
 
 def test_contact_forces_balance_the_load(sine, ws):
-    from rrm_fast.simulate import contact_forces
+    from rrm_fast.model import contact_forces
 
     c = contact_forces(sine, DX, 500, **ws)
     assert c["force"].sum() == pytest.approx(ws["load"], rel=1e-9)
@@ -60,7 +60,7 @@ def test_contact_forces_balance_the_load(sine, ws):
 
 
 def test_contact_forces_default_to_the_middle_step(sine, ws):
-    from rrm_fast.simulate import contact_forces
+    from rrm_fast.model import contact_forces
 
     c = contact_forces(sine, DX, **ws)
     assert c["step"] == (sine.size - 2 * 135 - 2) // 2

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import rrm_fast
-from rrm_fast.simulate import compute
+from rrm_fast.model import compute
 
 CASES = {
     # case: (overrides, crr(0), crr(1e-3), crr_std(0), contact_fraction, delta_mean, crr_moment)

@@ -5,14 +5,14 @@
 >>> ds.crr.sel(K=3e8, mu_loc=1e-3).to_pandas()   # doctest: +SKIP
 
 Modules: :mod:`.config` (the schema), :mod:`.grid` (axes, cells, tasks, profiles),
-:mod:`.run` (dask execution), :mod:`.store` (checkpoints, NetCDF, CSV); the command line
+:mod:`.execute` (dask execution), :mod:`.store` (checkpoints, NetCDF, CSV); the command line
 is ``python -m rrm_fast.sweep CONFIG`` (see ``--help``). The sweep imports the physics,
 never the reverse.
 """
 
 from .config import SweepConfig, load_config
-from .run import execute, plan
-from .run import run_sweep as run
+from .execute import execute, plan
+from .execute import run_sweep as run
 from .store import to_csv
 
 __all__ = ["run", "to_csv", "load_config", "plan", "execute", "SweepConfig"]

@@ -79,7 +79,7 @@ def _paragraph(text: str) -> str:
 
 def _workers_at(p) -> int:
     """Connect to the plan's tcp:// scheduler (ConfigError naming it if nobody answers)."""
-    from .run import _connect
+    from .execute import _connect
 
     client = _connect(p.scheduler, p.config.execution.connect_timeout)
     try:
@@ -94,7 +94,7 @@ def main(argv=None) -> int:
     from rrm_fast.errors import RRMError
 
     from . import store
-    from .run import KeyboardInterruptWithState, execute, plan
+    from .execute import KeyboardInterruptWithState, execute, plan
 
     def err(msg):
         print(msg, file=sys.stderr, flush=True)

@@ -209,7 +209,7 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, dict]:
     invalid : dict
         Cell index -> the error message of the cells ``prepare`` rejects.
     """
-    from rrm_fast.simulate import prepare
+    from rrm_fast.model import prepare
 
     costs = np.zeros(grid.n_cells)
     invalid = {}
@@ -267,7 +267,7 @@ def warm_up() -> float:
     """Compile (or load from the numba cache) the kernel in this process; seconds taken."""
     import time
 
-    from rrm_fast.simulate import compute
+    from rrm_fast.model import compute
 
     t0 = time.perf_counter()
     with warnings.catch_warnings():
@@ -306,7 +306,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     import socket
     import time
 
-    from rrm_fast.simulate import compute
+    from rrm_fast.model import compute
 
     started = time.time()
     t0 = time.perf_counter()

@@ -36,7 +36,7 @@ __all__ = ["CellResults", "Checkpoint", "build_dataset", "check_writable", "swee
 DEPENDENCIES = ("numpy", "numba", "scipy", "xarray", "netCDF4", "dask", "distributed",
                 "PyYAML", "pydantic", "pint")
 NOT_COMPUTED = "not computed"
-PHYSICS_SOURCES = ("simulate.py", "contact.py", "kernel.py", "params.py")
+PHYSICS_SOURCES = ("model.py", "contact.py", "kernel.py", "params.py")
 
 
 def identity_config(resolved: dict) -> dict:

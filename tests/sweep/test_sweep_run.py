@@ -152,7 +152,7 @@ def test_profile_set_from_glob(small_config, tmp_path):
 def test_undefined_mpd_is_explained_not_silent(tmp_path, alpha, valid):
     """Chipseal at the default spike threshold has no valid ISO segment: say so."""
     from rrm_fast.profiles import captif_paths
-    from rrm_fast.sweep.run import execute, plan
+    from rrm_fast.sweep.execute import execute, plan
 
     config = {
         "output": str(tmp_path / "c.nc"),
