@@ -42,6 +42,10 @@ class Window:
         """N_w = 2 k_a + 1."""
         return 2 * self.half_slots + 1
 
+    def n_steps(self, n_samples: int) -> int:
+        """N_s = M - 2 k_a - 2, the time steps on a profile of M samples (MODEL.md "Step 2")."""
+        return n_samples - 2 * self.half_slots - 2
+
 
 def undeformed_height(xi, radius):
     """h0(xi) = R - sqrt(R^2 - xi^2) [m], the undeformed tire above its lowest point."""

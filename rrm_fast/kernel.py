@@ -272,9 +272,9 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
 CHUNK = 1024  # steps per block of the Eq. 2 factor table
 
 
-def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start,
+def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start, n_steps,
                chunk=CHUNK):
-    """Allocate the per-step outputs and run the compiled time loop.
+    """Allocate the per-step outputs for ``n_steps`` steps and run the compiled time loop.
 
     Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
     ``moment``, ``contact`` (N_s,), ``locked`` (n_mu, N_s): one contiguous row per mu.
@@ -282,7 +282,6 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
     half_slots = (h.shape[0] - 1) // 2
-    n_steps = z.shape[0] - 2 * half_slots - 2
     n_mu = mu.shape[0]
     out = {
         "crr": np.empty((n_mu, n_steps)),

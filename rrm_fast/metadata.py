@@ -7,6 +7,8 @@ Units are UDUNITS strings.
 
 from __future__ import annotations
 
+from .params import PARAMETERS
+
 # name: (units, long_name)
 VARIABLES: dict[str, tuple[str, str]] = {
     "crr": ("1", "rolling resistance coefficient, mean of Crr_n over the averaging steps (Eq. 4)"),
@@ -20,22 +22,9 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "delta_t": ("m", "vertical position of the tire at each step, delta_n"),
     "load_t": ("N", "sum of the element normal forces F_k at each step"),
     "x": ("m", "tire-centre position along the profile, c_n dx"),
-    "mu_loc": ("1", "local friction coefficient mu_loc"),
     "half_slots": ("1", "half window k_a: slots k = -k_a..k_a"),
     "n_avg": ("1", "number of averaging steps"),
     "n_warm": ("1", "number of warm-up steps discarded"),
-    "K": ("N m-3", "rubber stiffness per unit area and unit compression"),
-    "C": ("N s m-3", "rubber viscosity (Kelvin-Voigt dashpot)"),
-    "K_static": ("N m-3", "stiffness used in the static contact of step 1"),
-    "radius": ("m", "tire radius"),
-    "width": ("m", "tire width"),
-    "load": ("N", "normal load"),
-    "speed": ("m s-1", "rolling speed"),
-    "contact_length": ("m", "given apparent contact length"),
-    "groove_pitch": ("m", "tread groove pitch"),
-    "groove_width": ("m", "tread groove width"),
-    "kinematics": ("", "tread kinematics (patch or rolling)"),
-    "geometry": ("", "tire geometry in the window (deformed or circle)"),
     "profile": ("", "road profile name"),
     "profile_set": ("", "set of road profiles the profile belongs to"),
     "mpd": ("m", "mean profile depth (ISO 13473-1)"),
@@ -48,8 +37,11 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "z": ("m", "cleaned road profile heights (NaN-padded)"),
     "n_samples": ("1", "number of samples of the profile"),
     "texture_note": ("", "why a profile's texture measures are undefined (empty when defined)"),
-    "error": ("", "error message of a failed cell (empty when it ran)"),
+    "error": ("", "error of a failed cell, 'Class: message' (empty when it ran)"),
+    "error_type": ("", "exception class of a failed cell (empty when it ran)"),
 }
+# The model parameters as coordinates: units and long names from the registry.
+VARIABLES.update({name: (p.unit or "", p.long_name) for name, p in PARAMETERS.items()})
 
 # Status flags of a simulation; the sweep adds "failed" for cells that raised.
 STATUS_OK = 0

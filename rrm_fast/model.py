@@ -20,9 +20,10 @@ from . import metadata
 from .contact import Window, contact_window
 from .errors import ParameterError, ProfileError, RRMWarning
 from .kernel import run_kernel
+from .params import PARAMETERS, REQUIRED, check
 
-KINEMATICS = ("patch", "rolling")
-GEOMETRIES = ("deformed", "circle")
+KINEMATICS = PARAMETERS["kinematics"].choices
+GEOMETRIES = PARAMETERS["geometry"].choices
 MIN_HALF_SLOTS_WARN = 20
 
 
@@ -62,34 +63,26 @@ class Setup:
     n_warm: int
     params: dict
 
-
-def _number(name, value, unit, *, allow_zero=False, hint=""):
-    """Return ``value`` as a float, or raise ParameterError naming it and the fix."""
-    bound = ">= 0" if allow_zero else "> 0"
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ParameterError(
-            f"{name} = {value!r} is not a number: {name} must be a finite real {bound} "
-            f"[{unit}]. {hint}".rstrip()
-        )
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0 or (value == 0.0 and not allow_zero):
-        raise ParameterError(
-            f"{name} = {value!r} {unit} is not allowed: {name} must be finite and {bound}. "
-            f"{hint}".rstrip()
-        )
-    return value
+    @property
+    def n_steps(self) -> int:
+        """N_s, the time steps of this profile under this window."""
+        return self.window.n_steps(self.z.size)
 
 
-def _choice(name, value, allowed):
-    if value not in allowed:
-        raise ParameterError(
-            f"{name} = {value!r} is not one of {', '.join(map(repr, allowed))}. "
-            f"Pass {name}={allowed[0]!r} (the default) or {allowed[1]!r}."
-        )
-    return value
+def _positive_dx(dx):
+    """The profile spacing: a property of the profile, not a model parameter."""
+    if isinstance(dx, bool) or not isinstance(dx, numbers.Real):
+        raise ParameterError(f"dx = {dx!r} is not a number: dx is the profile spacing "
+                             "[m], e.g. 5e-5 for 0.05 mm.")
+    dx = float(dx)
+    if not math.isfinite(dx) or dx <= 0.0:
+        raise ParameterError(f"dx = {dx!r} m is not allowed: dx must be finite and > 0 "
+                             "(the profile spacing, e.g. 5e-5 for 0.05 mm).")
+    return dx
 
 
-def _profile(z):
+def check_heights(z):
+    """``z`` as a contiguous float64 1-D array of finite heights, or ProfileError."""
     try:
         z = np.asarray(z, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -118,32 +111,37 @@ def _mu_values(mu_loc):
         raise ParameterError(
             f"mu_loc = {mu_loc!r}: give a float or a non-empty 1-D sequence of floats >= 0."
         )
-    return np.array(
-        [_number("mu_loc", v, "(dimensionless)", allow_zero=True, hint="e.g. mu_loc=1e-3.")
-         for v in values], dtype=np.float64,
-    )
+    return np.array([check("mu_loc", v) for v in values], dtype=np.float64)
 
 
-def prepare(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patch",
-            geometry="deformed", K_static=None, contact_length=None, groove_pitch=None,
-            groove_width=0.0):
-    """Validate every argument, run step 1 and derive the step-2 constants (a :class:`Setup`)."""
-    dx = _number("dx", dx, "m", hint="dx is the profile spacing, e.g. 5e-5 for 0.05 mm.")
-    radius = _number("radius", radius, "m", hint="e.g. radius=0.3 for a car tire.")
-    width = _number("width", width, "m", hint="e.g. width=0.2.")
-    load = _number("load", load, "N", hint="e.g. load=4000.")
-    speed = _number("speed", speed, "m s-1", hint="e.g. speed=22.")
-    K = _number("K", K, "N m-3", hint="The rubber stiffness, e.g. K=3e8.")
-    C = _number("C", C, "N s m-3", allow_zero=True, hint="Use C=0 for an elastic tread.")
-    K_s = K if K_static is None else _number("K_static", K_static, "N m-3",
-                                             hint="Or leave K_static=None to use K.")
-    mu = _mu_values(mu_loc)
-    _choice("kinematics", kinematics, KINEMATICS)
-    _choice("geometry", geometry, GEOMETRIES)
-    z = _profile(z)
-    if contact_length is not None:
-        contact_length = _number("contact_length", contact_length, "m",
-                                 hint="Or leave contact_length=None to compute it (step 1).")
+def check_parameters(params: dict) -> dict:
+    """Every model parameter checked against :data:`rrm_fast.params.PARAMETERS`.
+
+    Returns the parameters normalised (floats, categories, None where nullable, mu_loc an
+    array), with registry defaults for those not given; raises ParameterError otherwise.
+    """
+    unknown = set(params) - set(PARAMETERS)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {', '.join(sorted(unknown))}: the model "
+                             f"takes {', '.join(PARAMETERS)}.")
+    out = {}
+    for name, p in PARAMETERS.items():
+        if name not in params and p.default is REQUIRED:
+            raise ParameterError(f"{name} is missing: give {name} [{p.unit}], e.g. "
+                                 f"{name}={p.example}.")
+        value = params.get(name, p.default)
+        out[name] = _mu_values(value) if name == "mu_loc" else check(name, value)
+    return out
+
+
+def warm_steps(n_slots: int, dx: float, *, K, C, speed) -> int:
+    """n_warm = N_w + ceil(5 C V / (K dx) - 1e-9) (MODEL.md "Averaging")."""
+    return n_slots + math.ceil(5.0 * C * speed / (K * dx) - 1e-9)
+
+
+def window_for(dx, *, radius, width, load, K, K_static, geometry, contact_length) -> Window:
+    """Step 1 and the checks of its window (MODEL.md "Step 1"); parameters already checked."""
+    K_s = K if K_static is None else K_static
     window = contact_window(radius, width, load, K_s, dx, geometry, contact_length)
     k_a = window.half_slots
     if k_a < 1:
@@ -159,48 +157,104 @@ def prepare(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patc
             f">= radius = {radius!r} m: the contact cannot reach beyond the tire. "
             "Give a contact_length below the tire diameter."
         )
+    return window
+
+
+def window_key(dx, params):
+    """What the window depends on: cells sharing it share step 1."""
+    return (dx, params["radius"], params["width"], params["load"], params["K"],
+            params["K_static"], params["geometry"], params["contact_length"])
+
+
+def plan_cell(n_samples, dx, params, window=None):
+    """Every check of a cell that needs no heights: step 1, grooves, profile length.
+
+    Parameters
+    ----------
+    n_samples : int
+        Profile length M [samples].
+    dx : float
+        Profile spacing [m].
+    params : dict
+        Checked parameters (:func:`check_parameters`).
+    window : Window, optional
+        The cell's step-1 window when the caller has it already (cells that share
+        :func:`_window_key` share it).
+
+    Returns
+    -------
+    window : Window
+    n_warm : int
+    grooves : tuple of int or None
+        (P, G) in samples, or None without a tread pattern.
+    """
+    if window is None:
+        window = window_for(dx, **{k: params[k] for k in (
+            "radius", "width", "load", "K", "K_static", "geometry", "contact_length")})
+    k_a = window.half_slots
     if k_a < MIN_HALF_SLOTS_WARN:
         warnings.warn(
             f"the contact half window has only k_a = {k_a} slots (dx = {dx!r} m); results "
             "converge once k_a >= ~80. Use a finer profile spacing for trustworthy numbers.",
-            RRMWarning, stacklevel=3,
+            RRMWarning, stacklevel=4,
         )
-    void = _tread(z.size, dx, groove_pitch, groove_width, window.n_slots)
-
-    dt = dx / speed
-    beta = C / (C + K * dt)
-    area = width * dx * (K + C / dt)
-    n_warm = window.n_slots + math.ceil(5.0 * C * speed / (K * dx) - 1e-9)
-    n_steps = z.size - 2 * k_a - 2
-    if n_steps - n_warm < window.n_slots:
+    grooves = _grooves(dx, params["groove_pitch"], params["groove_width"], window.n_slots)
+    n_warm = warm_steps(window.n_slots, dx, K=params["K"], C=params["C"],
+                        speed=params["speed"])
+    if window.n_steps(n_samples) - n_warm < window.n_slots:
         need = 2 * k_a + 2 + n_warm + window.n_slots
         raise ProfileError(
-            f"the profile has {z.size} samples ({z.size * dx:.6g} m at dx = {dx!r} m) but this "
-            f"tire needs at least {need} ({need * dx:.6g} m): {2 * k_a + 2} for the window "
-            f"(N_w = {window.n_slots}), {n_warm} warm-up steps and {window.n_slots} averaging "
-            "steps. Use a longer profile (or a smaller contact, or less damping C V / K)."
+            f"the profile has {n_samples} samples ({n_samples * dx:.6g} m at dx = {dx!r} m) "
+            f"but this tire needs at least {need} ({need * dx:.6g} m): {2 * k_a + 2} for the "
+            f"window (N_w = {window.n_slots}), {n_warm} warm-up steps and {window.n_slots} "
+            "averaging steps. Use a longer profile (or a smaller contact, or less damping "
+            "C V / K)."
         )
-    params = dict(radius=radius, width=width, load=load, speed=speed, K=K, C=C,
-                  K_static=K_s, kinematics=kinematics, geometry=geometry,
-                  contact_length=contact_length, groove_pitch=groove_pitch,
-                  groove_width=groove_width)
-    return Setup(z, dx, mu, window, void, kinematics == "rolling", beta, area, load,
-                 n_warm, params)
+    return window, n_warm, grooves
 
 
-def _tread(n_samples, dx, groove_pitch, groove_width, n_slots):
-    """Void offsets per road sample: sample j meets rubber iff (j mod P) >= G."""
-    void = np.zeros(n_samples)
-    width = _number("groove_width", groove_width, "m", allow_zero=True,
-                    hint="Use groove_width=0 for a tread without grooves.")
+def prepare(z, dx, *, checked=False, window=None, **params):
+    """Validate every argument, run step 1 and derive the step-2 constants (a :class:`Setup`).
+
+    ``checked=True`` skips the per-value checks of the heights and the parameters (the
+    sweep has made them once, in the client); the checks that combine values always run.
+    """
+    if checked:
+        z = np.ascontiguousarray(z, dtype=np.float64)
+        dx = float(dx)
+        params = {**{n: p.default for n, p in PARAMETERS.items()}, **params}
+        params["mu_loc"] = np.asarray(params["mu_loc"], dtype=np.float64).reshape(-1)
+    else:
+        dx = _positive_dx(dx)
+        params = check_parameters(params)
+        z = check_heights(z)
+    window, n_warm, grooves = plan_cell(z.size, dx, params, window)
+    void = np.zeros(z.size)
+    if grooves is not None:
+        pitch, groove = grooves
+        void[np.arange(z.size) % pitch < groove] = np.inf
+    K, C, speed = params["K"], params["C"], params["speed"]
+    dt = dx / speed
+    beta = C / (C + K * dt)
+    area = params["width"] * dx * (K + C / dt)
+    mu = params.pop("mu_loc")
+    if params["K_static"] is None:
+        params["K_static"] = K
+    return Setup(z, dx, mu, window, void, params["kinematics"] == "rolling", beta, area,
+                 params["load"], n_warm, params)
+
+
+def _grooves(dx, groove_pitch, groove_width, n_slots):
+    """(P, G) in samples: road sample j meets rubber iff (j mod P) >= G (MODEL.md "Tread")."""
+    width = groove_width
     if groove_pitch is None:
         if width > 0.0:
             raise ParameterError(
                 f"groove_width = {width!r} m needs a groove_pitch: give groove_pitch [m] "
                 "(e.g. 4e-3) or set groove_width=0."
             )
-        return void
-    pitch = _number("groove_pitch", groove_pitch, "m", hint="Or groove_pitch=None for no grooves.")
+        return None
+    pitch = groove_pitch
     p = math.floor(pitch / dx + 0.5)
     g = math.floor(width / dx + 0.5)
     if p < 1:
@@ -219,8 +273,7 @@ def _tread(n_samples, dx, groove_pitch, groove_width, n_slots):
             f"window ({n_slots} samples): some steps would have no rubber in contact. "
             "Make the groove narrower or the contact longer."
         )
-    void[np.arange(n_samples) % p < g] = np.inf
-    return void
+    return p, g
 
 
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
@@ -249,7 +302,8 @@ def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
     if engine == "kernel":
         start = w.delta0 if math.isfinite(w.delta0) else 0.0
         steps = run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx,
-                           setup.rolling, setup.beta, setup.area, setup.load, start)
+                           setup.rolling, setup.beta, setup.area, setup.load, start,
+                           setup.n_steps)
     elif engine == "numpy":
         from .reference import roll_reference
 
@@ -257,7 +311,7 @@ def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
         steps = roll_reference(setup.z, setup.dx, h=w.h, h_slope=w.h_slope,
                                rubber=setup.void == 0.0, mu=setup.mu, rolling=setup.rolling,
                                K=p["K"], C=p["C"], width=p["width"], load=p["load"],
-                               speed=p["speed"])
+                               speed=p["speed"], n_steps=setup.n_steps)
     else:
         raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
     return _reduce(setup, steps, keep_steps)
@@ -344,19 +398,19 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
     xarray.Dataset
         ``crr``, ``crr_std``, ``locked_steps``, ``status`` over ``mu_loc``; the 0-d
         ``crr_moment``, ``contact_fraction``, ``delta_mean``; attributes ``half_slots``,
-        ``n_warm``, ``n_avg``, ``delta0``.
+        ``n_warm``, ``n_avg``, ``delta0`` and the inputs (every parameter but mu_loc, the
+        coordinate; K_static filled in, None values left out).
 
     Raises
     ------
     rrm_fast.RRMError
         For any invalid argument, before compiled code runs.
     """
-    params = dict(radius=radius, width=width, load=load, speed=speed, K=K, C=C,
-                  kinematics=kinematics, geometry=geometry, K_static=K_static,
-                  contact_length=contact_length, groove_pitch=groove_pitch,
-                  groove_width=groove_width)
-    result = compute(z, dx, mu_loc=mu_loc, timeseries=timeseries, **params)
-    return to_dataset(result)
+    setup = prepare(z, dx, radius=radius, width=width, load=load, speed=speed, K=K, C=C,
+                    mu_loc=mu_loc, kinematics=kinematics, geometry=geometry,
+                    K_static=K_static, contact_length=contact_length,
+                    groove_pitch=groove_pitch, groove_width=groove_width)
+    return to_dataset(run(setup, keep_steps=timeseries), setup.params)
 
 
 def contact_forces(z, dx, step=None, **params):
@@ -379,7 +433,7 @@ def contact_forces(z, dx, step=None, **params):
     setup = prepare(z, dx, **params)
     w = setup.window
     k_a = w.half_slots
-    n_steps = setup.z.size - 2 * k_a - 2
+    n_steps = setup.n_steps
     step = n_steps // 2 if step is None else int(step)
     if not 0 <= step < n_steps:
         raise ParameterError(f"step = {step} is outside 0..{n_steps - 1} for this profile.")
@@ -388,7 +442,7 @@ def contact_forces(z, dx, step=None, **params):
     out = roll_reference(setup.z[:stop], setup.dx, h=w.h, h_slope=w.h_slope,
                          rubber=setup.void[:stop] == 0.0, mu=setup.mu, rolling=setup.rolling,
                          K=p["K"], C=p["C"], width=p["width"], load=p["load"],
-                         speed=p["speed"], record_step=step)
+                         speed=p["speed"], n_steps=step + 1, record_step=step)
     j = np.arange(step + 1, step + 2 * k_a + 2)
     delta = float(out["delta"][step])
     return {

@@ -1,4 +1,9 @@
-"""Tire, rubber and tread presets (MODEL.md "Reference values from the paper").
+"""The model's parameters, declared once, and the tire/rubber presets.
+
+:data:`PARAMETERS` is the registry every layer reads: ``rrm_fast.model.prepare`` checks
+values against it, the sweep's config schema builds its sections from it, the result
+metadata takes units and long names from it, and the analysis and plots label axes with
+it. Adding a parameter means one :class:`Parameter` entry here plus its physics.
 
 A :class:`Preset` is a named set of :func:`rrm_fast.simulate` keyword arguments; its
 :meth:`Preset.simulate` rolls it over a profile, with any argument overridden.
@@ -6,7 +11,153 @@ A :class:`Preset` is a named set of :func:`rrm_fast.simulate` keyword arguments;
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import math
+import numbers
+import re
+from dataclasses import dataclass, replace
+from typing import Any
+
+from .errors import ParameterError
+
+__all__ = ["Parameter", "PARAMETERS", "REQUIRED", "check", "pint_unit", "Preset",
+           "PRESETS", "WS_CONE", "CAR"]
+
+REQUIRED = "<required>"
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """One model parameter.
+
+    Attributes
+    ----------
+    name : str
+        Keyword of :func:`rrm_fast.simulate`, config key and sweep coordinate.
+    symbol : str
+        The symbol of MODEL.md (and of the paper, where it has one).
+    unit : str or None
+        SI unit in UDUNITS form (``"N m-3"``, ``"1"``); None for a categorical parameter.
+    long_name : str
+        Short description, used as the long_name attribute and as plot label.
+    section : str
+        Home section of the sweep config (``model``, ``tire``, ``rubber``, ``tread``).
+    home : str
+        The MODEL.md section that defines it.
+    bound : str
+        ``">0"``, ``">=0"`` or ``""`` (categorical).
+    choices : tuple of str
+        Allowed values of a categorical parameter (the first is the default).
+    default : object
+        Value when none is given; :data:`REQUIRED` if it must be given.
+    nullable : bool
+        Whether None is allowed (it means "computed", e.g. K_static = K).
+    example : str
+        A typical value, quoted in messages (``"3e8"``).
+    """
+
+    name: str
+    symbol: str
+    unit: str | None
+    long_name: str
+    section: str
+    home: str
+    bound: str = ">0"
+    choices: tuple = ()
+    default: Any = REQUIRED
+    nullable: bool = False
+    example: str = ""
+
+    @property
+    def categorical(self) -> bool:
+        return self.unit is None
+
+
+def _p(*args, **kwargs):
+    p = Parameter(*args, **kwargs)
+    return p.name, p
+
+
+PARAMETERS: dict[str, Parameter] = dict([
+    _p("kinematics", "", None, "tread kinematics (patch or rolling)", "model", "Step 2",
+       bound="", choices=("patch", "rolling"), default="patch"),
+    _p("geometry", "", None, "tire geometry in the window (deformed or circle)", "model",
+       "Step 1", bound="", choices=("deformed", "circle"), default="deformed"),
+    _p("mu_loc", "mu_loc", "1", "local friction coefficient", "model", "Step 2 (Eq. 2)",
+       bound=">=0", example="1e-3"),
+    _p("radius", "R", "m", "tire radius", "tire", "Inputs", example="0.3"),
+    _p("width", "l", "m", "tire width", "tire", "Inputs", example="0.2"),
+    _p("load", "W", "N", "normal load", "tire", "Inputs", example="4000"),
+    _p("speed", "V", "m s-1", "rolling speed", "tire", "Inputs", example="22"),
+    _p("K_static", "K_s", "N m-3", "stiffness of the static contact (step 1)", "tire",
+       "Step 1", default=None, nullable=True, example="3e8"),
+    _p("contact_length", "L_c", "m", "given apparent contact length", "tire", "Step 1",
+       default=None, nullable=True, example="0.12"),
+    _p("K", "K", "N m-3", "rubber stiffness", "rubber", "Inputs", example="3e8"),
+    _p("C", "C", "N s m-3", "rubber viscosity (Kelvin-Voigt dashpot)", "rubber", "Inputs",
+       bound=">=0", example="1e4"),
+    _p("groove_pitch", "P", "m", "tread groove pitch", "tread", "Step 2 (tread)",
+       default=None, nullable=True, example="4e-3"),
+    _p("groove_width", "G", "m", "tread groove width", "tread", "Step 2 (tread)",
+       bound=">=0", default=0.0, example="1e-3"),
+])
+
+
+def pint_unit(unit: str) -> str:
+    """The pint spelling of a UDUNITS unit string (``"N s m-3"`` -> ``"N*s*m**-3"``)."""
+    if unit == "1":
+        return "dimensionless"
+    return "*".join(re.sub(r"^([A-Za-z]+)(-?\d+)$", r"\1**\2", part) for part in unit.split())
+
+
+def check(name: str, value, where: str | None = None):
+    """Check one value of parameter ``name`` against the registry and normalise it.
+
+    Parameters
+    ----------
+    name : str
+        A key of :data:`PARAMETERS`.
+    value : object
+        A real number in the parameter's SI unit, a category, or None where nullable.
+    where : str, optional
+        How the caller's interface names the value, for the message (default ``name``).
+
+    Returns
+    -------
+    float, str or None
+
+    Raises
+    ------
+    rrm_fast.errors.ParameterError
+        Wrong type, not finite, out of bounds, not a known category, or a None that is
+        not allowed; the message names the value, what is allowed and an example.
+    """
+    p = PARAMETERS[name]
+    where = where or name
+    if value is None:
+        if p.nullable:
+            return None
+        raise ParameterError(f"{where} = None is not allowed: give a value"
+                             + (f" [{p.unit}], e.g. {p.example}." if p.unit else "."))
+    if p.categorical:
+        if not isinstance(value, str) or value not in p.choices:
+            raise ParameterError(
+                f"{where} = {value!r} is not one of {', '.join(map(repr, p.choices))} "
+                f"(default {p.choices[0]!r})."
+            )
+        return value
+    bound = {">0": "> 0", ">=0": ">= 0"}[p.bound]
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ParameterError(
+            f"{where} = {value!r} is not a number: {name} is a finite real {bound} "
+            f"[{p.unit}], e.g. {p.example}."
+        )
+    number = float(value)
+    if not math.isfinite(number) or number < 0.0 or (number == 0.0 and p.bound == ">0"):
+        raise ParameterError(
+            f"{where} = {value!r} is not allowed: {name} must be {bound} and finite "
+            f"[{p.unit}], e.g. {p.example}."
+        )
+    return number
 
 
 @dataclass(frozen=True)
@@ -36,13 +187,11 @@ class Preset:
     C: float
     mu_loc: float = 1e-3
     contact_length: float | None = None
-    extra: dict = field(default_factory=dict)
 
     def kwargs(self, **overrides) -> dict:
         """The keyword arguments of :func:`rrm_fast.simulate`, with ``overrides`` applied."""
         out = dict(radius=self.radius, width=self.width, load=self.load, speed=self.speed,
-                   K=self.K, C=self.C, mu_loc=self.mu_loc, contact_length=self.contact_length,
-                   **self.extra)
+                   K=self.K, C=self.C, mu_loc=self.mu_loc, contact_length=self.contact_length)
         out.update(overrides)
         return out
 

@@ -22,7 +22,7 @@ def solve_load_sorted(a, target):
 
 
 def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load, speed,
-                   record_step=None):
+                   n_steps, record_step=None):
     """Step 2 by the equations of MODEL.md; returns the same per-step dict as the kernel.
 
     Parameters
@@ -34,6 +34,7 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
     rolling : bool  state per road sample (True) or per slot (``patch``)
     K, C, width, load, speed : rubber stiffness [N m-3], viscosity [N s m-3], tire width
         [m], load [N], speed [m s-1]
+    n_steps : int  N_s, from ``Window.n_steps``
     record_step : int, optional
         Also return the element forces F_k [N] of that step as ``out["forces"]``.
     """
@@ -41,7 +42,6 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
     mu = np.asarray(mu, dtype=float)
     n_w = h.size
     k_a = (n_w - 1) // 2
-    n_steps = z.size - 2 * k_a - 2
     dt = dx / speed
     beta = C / (C + K * dt)
     area = width * dx * (K + C / dt)

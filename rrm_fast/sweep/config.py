@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import csv
 import difflib
-import math
-import numbers
 import os
 import re
 import typing
@@ -27,60 +25,12 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
                       ValidationInfo, field_validator, model_validator)
 
 from rrm_fast.errors import ConfigError
+from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, pint_unit
 
 __all__ = ["PARAMETERS", "Parameter", "SweepConfig", "load_config", "to_si"]
 
 
-class Parameter(typing.NamedTuple):
-    """A model parameter as the config knows it.
-
-    Attributes
-    ----------
-    section : str
-        Home section of the config (``model``, ``tire``, ``rubber``, ``tread``).
-    unit : str or None
-        SI unit (pint syntax) of its values; None for a categorical parameter.
-    bound : str
-        ``">0"``, ``">=0"`` or ``""`` (categorical).
-    choices : tuple of str
-        Allowed values of a categorical parameter.
-    default : object
-        Value when the config gives none; ``REQUIRED`` if it must be given.
-    nullable : bool
-        Whether ``null`` is allowed (it means "computed", e.g. K_static = K).
-    """
-
-    section: str
-    unit: str | None
-    bound: str
-    choices: tuple = ()
-    default: Any = None
-    nullable: bool = False
-
-
-REQUIRED = "<required>"
-
-# The keyword arguments of rrm_fast.simulate.compute, with their home section.
-PARAMETERS: dict[str, Parameter] = {
-    "kinematics": Parameter("model", None, "", ("patch", "rolling"), "patch"),
-    "geometry": Parameter("model", None, "", ("deformed", "circle"), "deformed"),
-    "mu_loc": Parameter("model", "dimensionless", ">=0", default=REQUIRED),
-    "radius": Parameter("tire", "m", ">0", default=REQUIRED),
-    "width": Parameter("tire", "m", ">0", default=REQUIRED),
-    "load": Parameter("tire", "N", ">0", default=REQUIRED),
-    "speed": Parameter("tire", "m/s", ">0", default=REQUIRED),
-    "K_static": Parameter("tire", "N/m^3", ">0", nullable=True),
-    "contact_length": Parameter("tire", "m", ">0", nullable=True),
-    "K": Parameter("rubber", "N/m^3", ">0", default=REQUIRED),
-    "C": Parameter("rubber", "N*s/m^3", ">=0", default=REQUIRED),
-    "groove_pitch": Parameter("tread", "m", ">0", nullable=True),
-    "groove_width": Parameter("tread", "m", ">=0", default=0.0),
-}
-
-# UDUNITS spelling of each unit, for messages.
-_UDUNITS = {"dimensionless": "1", "m": "m", "N": "N", "m/s": "m s-1", "N/m^3": "N m-3",
-            "N*s/m^3": "N s m-3"}
-
+# The config's sections and bounds come from the model's registry (rrm_fast.params).
 _UREG = None
 
 
@@ -119,39 +69,23 @@ def to_si(name: str, value: Any, where: str | None = None):
     """
     p = PARAMETERS[name]
     where = where or name
-    if value is None:
-        if p.nullable:
-            return None
+    if value is None and not p.nullable:
         raise ValueError(f"{where} = null is not allowed: give a value"
-                         + (f" [{_UDUNITS[p.unit]}]." if p.unit else "."))
-    if p.unit is None:
-        if not isinstance(value, str) or value not in p.choices:
-            raise ValueError(f"{where} = {value!r} is not one of "
-                             f"{', '.join(map(repr, p.choices))}.")
-        return value
-    si = _UDUNITS[p.unit]
+                         + (f" [{p.unit}], e.g. {p.example}." if p.unit else "."))
+    if value is None or p.categorical:
+        return check(name, value, where)
     if isinstance(value, bool) or isinstance(value, (list, tuple, dict)):
         raise ValueError(
-            f"{where} = {value!r} is a {type(value).__name__}, not a number [{si}]"
+            f"{where} = {value!r} is a {type(value).__name__}, not a number [{p.unit}]"
             + (f"; to vary {name}, name it under sweep: ({name}: [a, b, c])."
                if isinstance(value, (list, tuple)) else ".")
         )
-    if isinstance(value, numbers.Real):
-        number = float(value)
-    elif isinstance(value, str):
+    if isinstance(value, str):
         try:
-            number = float(value)
+            value = float(value)
         except ValueError:
-            number = _parse_quantity(name, value, where, p.unit, si)
-    else:
-        raise ValueError(f"{where} = {value!r} is not a number [{si}] or a string with units.")
-    if not math.isfinite(number):
-        raise ValueError(f"{where} = {value!r} is not finite: give a finite number [{si}].")
-    if p.bound == ">0" and number <= 0.0:
-        raise ValueError(f"{where} = {value!r} is not allowed: {name} must be > 0 [{si}].")
-    if p.bound == ">=0" and number < 0.0:
-        raise ValueError(f"{where} = {value!r} is not allowed: {name} must be >= 0 [{si}].")
-    return number
+            value = _parse_quantity(name, value, where, pint_unit(p.unit), p.unit)
+    return check(name, value, where)
 
 
 def _parse_quantity(name, text, where, unit, si):
@@ -359,7 +293,7 @@ class SweepConfig(_Strict):
                     self._points and name in self._points):
                 raise ValueError(
                     f"{p.section}.{name} is missing: give it a value in {p.section}: "
-                    f"({name}: ... [{_UDUNITS[p.unit]}]) or vary it under sweep:."
+                    f"({name}: ... [{p.unit}]) or vary it under sweep:."
                 )
 
     # ------------------------------------------------------------------ derived views
@@ -434,7 +368,7 @@ def _axis_values(name, spec):
             values = np.geomspace(start, stop, r.num)
         else:
             values = np.linspace(start, stop, r.num)
-        return [to_si(name, float(v), where) for v in values]
+        return [float(v) for v in values]  # between two checked bounds: in bounds
     if isinstance(spec, (list, tuple)):
         if len(spec) == 0:
             raise ValueError(f"{where} is an empty axis: give at least one value, or remove "

@@ -21,13 +21,14 @@ import math
 import os
 import sys
 import time
+import warnings
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from rrm_fast.errors import ConfigError
+from rrm_fast.errors import ConfigError, RRMError
 
 from . import store
 from .config import load_config
@@ -226,14 +227,23 @@ def _probe(grid, costs, invalid):
         return THROUGHPUT, False
     small = valid[costs[valid] <= PROBE_COST]
     cell = int(small[np.argmax(costs[small])] if small.size else valid[np.argmin(costs[valid])])
+    from rrm_fast.model import prepare, run
+
     warm_up()
     p, params = grid.cell(cell)
     prof = grid.profiles[p].profile
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            setup = prepare(prof.z, prof.dx, checked=True, **params)
+    except RRMError:
+        return THROUGHPUT, False
     seconds = math.inf
     for _ in range(3):  # best of three: a busy machine should not shrink the tasks
-        result = compute_cells(prof.z, prof.dx, [params], [cell])
-        seconds = min(seconds, float(result["seconds"]))
-    if result["error"][0] or seconds <= 0:
+        t0 = time.perf_counter()
+        run(setup)
+        seconds = min(seconds, time.perf_counter() - t0)
+    if seconds <= 0:
         return THROUGHPUT, False
     return costs[cell] / seconds, True
 

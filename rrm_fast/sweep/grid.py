@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import glob
 import math
+import typing
 import warnings
 from dataclasses import dataclass
 
@@ -22,7 +23,7 @@ import numpy as np
 from rrm_fast import metadata
 from rrm_fast.errors import ConfigError, ProfileError, RRMError
 
-__all__ = ["THROUGHPUT", "Axis", "Grid", "SweepProfile", "Task", "build_grid",
+__all__ = ["THROUGHPUT", "Axis", "CellError", "Grid", "SweepProfile", "Task", "build_grid",
            "compute_cells", "estimate_costs", "make_tasks", "resolve_profiles"]
 
 # Element-steps per second of one kernel call on one core (steps x window slots, three
@@ -34,6 +35,20 @@ THROUGHPUT = 5e8
 CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
 CELL_INTS = ("half_slots", "n_avg")
 MU_FLOATS = ("crr", "crr_std")
+
+
+class CellError(typing.NamedTuple):
+    """Why a cell failed: the exception's class name and its message."""
+
+    kind: str
+    message: str
+
+    @classmethod
+    def of(cls, exc: BaseException) -> "CellError":
+        return cls(type(exc).__name__, str(exc))
+
+    def __str__(self):
+        return f"{self.kind}: {self.message}"
 
 
 @dataclass(frozen=True)
@@ -108,7 +123,7 @@ class Grid:
         return len(self.mu) if self.mu is not None else 1
 
     def cell(self, index: int) -> tuple[int, dict]:
-        """Profile index and the :func:`rrm_fast.simulate.compute` keywords of a cell."""
+        """Profile index and the :func:`rrm_fast.model.compute` keywords of a cell."""
         idx = np.unravel_index(index, self.shape)
         params = dict(self.fixed)
         for axis, i in zip(self.axes, idx[1:]):
@@ -200,35 +215,44 @@ def build_grid(config, profiles) -> Grid:
 
 
 def estimate_costs(grid: Grid) -> tuple[np.ndarray, dict]:
-    """Element-steps (steps x window slots) of every cell, from ``prepare``.
+    """Element-steps (steps x window slots) of every cell, without running it.
+
+    Step 1 runs once per distinct window (:func:`rrm_fast.model.plan_cell` with the
+    window cached); the cell's other checks are arithmetic.
 
     Returns
     -------
     costs : numpy.ndarray
-        Per cell [1]; 0 where ``prepare`` rejects the cell (it will fail fast).
+        Per cell [1]; 0 where the cell is rejected (it will fail fast).
     invalid : dict
-        Cell index -> the error message of the cells ``prepare`` rejects.
+        Cell index -> :class:`CellError` of the cells the model rejects.
     """
-    from rrm_fast.model import prepare
+    from rrm_fast.model import check_heights, plan_cell, window_for, window_key
 
+    for sp in grid.profiles:  # once here, so that the workers need not
+        check_heights(sp.profile.z)
     costs = np.zeros(grid.n_cells)
     invalid = {}
-    cache = {}
+    windows, cells = {}, {}
     for index in range(grid.n_cells):
         p, params = grid.cell(index)
-        key = (p, tuple(sorted((k, str(v)) for k, v in params.items()
-                               if k not in ("mu_loc", "kinematics"))))
-        if key not in cache:
+        params = {k: v for k, v in params.items() if k != "mu_loc"}
+        key = (p, tuple(sorted((k, str(v)) for k, v in params.items() if k != "kinematics")))
+        if key not in cells:
             prof = grid.profiles[p].profile
+            wkey = window_key(prof.dx, params)
             try:
+                if wkey not in windows:
+                    windows[wkey] = window_for(prof.dx, **{k: params[k] for k in (
+                        "radius", "width", "load", "K", "K_static", "geometry",
+                        "contact_length")})
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore")
-                    s = prepare(prof.z, prof.dx, **params)
-                n_steps = s.z.size - 2 * s.window.half_slots - 2
-                cache[key] = (float(n_steps) * s.window.n_slots, None)
+                    window, _, _ = plan_cell(prof.z.size, prof.dx, params, windows[wkey])
+                cells[key] = (float(window.n_steps(prof.z.size)) * window.n_slots, None)
             except RRMError as exc:
-                cache[key] = (0.0, f"{type(exc).__name__}: {exc}")
-        costs[index], err = cache[key]
+                cells[key] = (0.0, CellError.of(exc))
+        costs[index], err = cells[key]
         if err is not None:
             invalid[index] = err
     return costs, invalid
@@ -278,7 +302,7 @@ def warm_up() -> float:
 
 
 def compute_cells(z, dx, params_list, cells) -> dict:
-    """Run :func:`rrm_fast.simulate.compute` on each cell of a task (a worker's job).
+    """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
     Parameters
     ----------
@@ -295,8 +319,9 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     -------
     dict of numpy.ndarray
         ``cells``; ``crr``, ``crr_std``, ``locked_steps``, ``status`` over (cell, mu_loc);
-        ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``
-        and ``error`` (text, empty when the cell ran) over cells; ``warning`` (text of the
+        ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``,
+        ``error`` (``"Class: message"``, empty when the cell ran) and ``error_type`` (the
+        class name) over cells; ``warning`` (text of the
         first RRMWarning per cell); ``seconds`` (compute time of the task [s]),
         ``started``, ``finished`` (wall clock [s]) and ``worker`` (host:pid), from which
         the client measures the scheduling gaps between a worker's tasks.
@@ -306,7 +331,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     import socket
     import time
 
-    from rrm_fast.model import compute
+    from rrm_fast.model import prepare, run, window_key
 
     started = time.time()
     t0 = time.perf_counter()
@@ -317,22 +342,29 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     out["status"] = np.full((n, n_mu), metadata.STATUS_FAILED, dtype=np.int8)
     out.update({k: np.full(n, np.nan) for k in CELL_FLOATS})
     out.update({k: np.full(n, -1, dtype=np.int64) for k in CELL_INTS})
-    errors, warns = [""] * n, [""] * n
+    errors, kinds, warns = [""] * n, [""] * n, [""] * n
+    windows = {}  # cells of a task often share step 1
     for i, params in enumerate(params_list):
         try:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
-                r = compute(z, dx, **params)
+                key = window_key(dx, params)
+                # the client checked the heights and every value (config, plan)
+                setup = prepare(z, dx, checked=True, window=windows.get(key), **params)
+                windows[key] = setup.window
+                r = run(setup)
             if caught:
                 warns[i] = str(caught[0].message)
         except Exception as exc:  # any failure is the cell's, recorded, never fatal
-            errors[i] = f"{type(exc).__name__}: {exc}"
+            err = CellError.of(exc)
+            errors[i], kinds[i] = str(err), err.kind
             continue
         for k in MU_FLOATS + ("locked_steps", "status"):
             out[k][i] = getattr(r, k)
         for k in CELL_FLOATS + CELL_INTS:
             out[k][i] = getattr(r, k)
     out["error"] = np.array(errors, dtype=str)
+    out["error_type"] = np.array(kinds, dtype=str)
     out["warning"] = np.array(warns, dtype=str)
     out["cells"] = np.asarray(cells, dtype=np.int64)
     out["seconds"] = np.array(time.perf_counter() - t0)
@@ -350,10 +382,10 @@ def profile_length_check(grid: Grid, invalid: dict) -> None:
     per_profile = math.prod(grid.shape[1:])
     for p, sp in enumerate(grid.profiles):
         first = p * per_profile
-        msgs = [invalid.get(c) for c in range(first, first + per_profile)]
-        if all(m is not None and m.startswith("ProfileError") for m in msgs):
+        errs = [invalid.get(c) for c in range(first, first + per_profile)]
+        if all(e is not None and e.kind == "ProfileError" for e in errs):
             raise ProfileError(
                 f"profile {sp.profile.name!r} ({sp.profile.length:.6g} m) cannot be used by "
-                f"any cell of the grid: {msgs[0].split(': ', 1)[1]}"
+                f"any cell of the grid: {errs[0].message}"
             )
 

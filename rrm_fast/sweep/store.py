@@ -114,6 +114,7 @@ class CellResults:
         self.arrays.update({k: np.full(n_cells, np.nan) for k in CELL_FLOATS})
         self.arrays.update({k: np.full(n_cells, -1, dtype=np.int64) for k in CELL_INTS})
         self.error = np.full(n_cells, NOT_COMPUTED, dtype=object)
+        self.error_type = np.full(n_cells, "", dtype=object)
         self.warning = np.full(n_cells, "", dtype=object)
         self.done = np.zeros(n_cells, dtype=bool)
 
@@ -123,12 +124,14 @@ class CellResults:
         for k, a in self.arrays.items():
             a[cells] = result[k]
         self.error[cells] = [str(e) for e in result["error"]]
+        self.error_type[cells] = [str(e) for e in result.get("error_type", [""] * len(cells))]
         self.warning[cells] = [str(w) for w in result["warning"]]
         self.done[cells] = True
 
-    def fail(self, cells, message: str) -> None:
+    def fail(self, cells, message: str, kind: str = "TaskError") -> None:
         """Mark cells whose task itself died (not checkpointed: a rerun retries them)."""
         self.error[np.asarray(cells)] = message
+        self.error_type[np.asarray(cells)] = kind
 
     @property
     def failed(self) -> np.ndarray:
@@ -250,7 +253,7 @@ def _texture(sp) -> dict:
 
 
 def _coord_value(name, value):
-    from .config import PARAMETERS
+    from rrm_fast.params import PARAMETERS
 
     if value is None:  # a nullable parameter left to the model
         return np.float64(np.nan)
@@ -282,7 +285,7 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     """
     import xarray as xr
 
-    from .config import PARAMETERS
+    from rrm_fast.params import PARAMETERS
 
     dims, shape = grid.dims, grid.shape
     mu_dims = dims + (("mu_loc",) if grid.mu is not None else ())
@@ -297,6 +300,7 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     for k in CELL_FLOATS + CELL_INTS:
         data[k] = (dims, a[k].reshape(shape))
     data["error"] = (dims, results.error.astype(str).reshape(shape))
+    data["error_type"] = (dims, results.error_type.astype(str).reshape(shape))
 
     profiles = [sp.profile for sp in grid.profiles]
     coords = {"profile": ("profile", np.array([p.name for p in profiles], dtype=object))}
