@@ -79,7 +79,7 @@ def kernel_case(name, length, mu, repeats, numpy_repeats):
     z = road(length)
     setup = prepare(z, DX, **dict(CASES[name], mu_loc=mu))
     n_slots = setup.window.n_slots
-    n_steps = z.size - n_slots - 1
+    n_steps = setup.n_steps
     work = n_steps * n_slots
     t_kernel, _ = timed(lambda: run(setup), repeats)
     out = {"case": name, "length_m": length, "n_mu": len(mu), "slots": n_slots,

@@ -11,7 +11,6 @@ the figures. Run from the repository root:
 
 import copy
 import math
-import csv
 import sys
 import time
 from pathlib import Path
@@ -27,17 +26,13 @@ import _study  # noqa: E402
 
 import rrm_fast.sweep  # noqa: E402
 from rrm_fast import analysis, plot  # noqa: E402
+from rrm_fast.data import kane2021_table  # noqa: E402
 
 KINEMATICS = ("patch", "rolling")
 MISFITS = ("log", "rmse")
 PRESET = {"K": 3.0e8, "C": 1.0e4, "mu_loc": 1.0e-3}  # the WS-cone preset, not calibrated
 
 
-def paper_table():
-    with open(HERE / "kane2021_table2.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
-    return {r["surface"]: {"mpd": float(r["mpd_mm"]) * 1e-3, "crr_rrm": float(r["crr_rrm"]),
-                           "crr_ws": float(r["crr_ws"])} for r in rows}
 
 
 def run_cell(base, kinematics, cell, name):
@@ -60,7 +55,7 @@ def r2_pair(ds, crr_ws):
 def main():
     started = time.time()
     config_path = HERE / "config.yaml"
-    paper = paper_table()
+    paper = kane2021_table()
     crr_rrm = {k: v["crr_rrm"] for k, v in paper.items()}
     crr_ws = {k: v["crr_ws"] for k, v in paper.items()}
     surf = list(paper)
@@ -234,7 +229,7 @@ def _reading(calibrated, paper_r2_mpd, paper_r2_ws, crr_ws):
 
 
 def _rrm():
-    return {k: v["crr_rrm"] for k, v in paper_table().items()}
+    return {k: v["crr_rrm"] for k, v in kane2021_table().items()}
 
 
 if __name__ == "__main__":
