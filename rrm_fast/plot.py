@@ -116,7 +116,7 @@ def _title_of(ds, cell, skip=()):
                     parts.append(_value(c, float(one[c])))
             continue
         parts.append(_value(name, float(one[name]) if np.ndim(one[name]) == 0
-                            and analysis._is_numeric(one[name]) else value))
+                            and analysis.is_numeric(one[name]) else value))
     return ", ".join(parts)
 
 
@@ -194,7 +194,7 @@ def crr_mpd(ds, sel=None, *, measured=None, measured_label="measured Crr", path=
     ax.legend(fontsize=8, loc="upper left")
     if measured is not None:
         ax2 = axes[0, 1]
-        mpd_b, meas, by = analysis._aligned(one, measured, "mpd", None)
+        mpd_b, meas, by = analysis.align_measured(one, measured, "mpd", None)
         x = mpd_b.values
         fit2 = analysis.regress(meas, {"mpd": mpd_b}, dim=by, response="measured")
         ax2.plot(x * 1e3, meas.values, "s", color="C1", label=measured_label)
@@ -242,7 +242,7 @@ def crr_texture(ds, measure="rsk", sel=None, *, path=None):
     one = _select(ds, cell)
     x = one[measure].values
     y = one["crr"].values.reshape(x.size, -1)[:, 0]
-    sets = analysis._surface_labels(one) or [str(p) for p in one["profile"].values]
+    sets = analysis.surface_labels(one) or [str(p) for p in one["profile"].values]
     fig, ax = plt.subplots(figsize=(5.6, 4.4))
     for i, group in enumerate(dict.fromkeys(sets)):
         mask = np.array([s == group for s in sets])
@@ -307,7 +307,7 @@ def crr_parameters(ds, sel=None, *, parameters=None, path=None):
         raise RRMError("crr-params needs a grid result; a points sweep has no axes.")
     if parameters is None:
         parameters = [d for d in analysis.parameter_dims(crr)
-                      if analysis._is_numeric(crr[d]) and crr.sizes[d] > 1]
+                      if analysis.is_numeric(crr[d]) and crr.sizes[d] > 1]
     if not parameters:
         raise RRMError("the result has no swept numeric parameter with >= 2 values.")
     cell = default_cell(ds, sel)
@@ -321,7 +321,7 @@ def crr_parameters(ds, sel=None, *, parameters=None, path=None):
         x = line[p].values.astype(float)
         for name in line["profile"].values:
             ax.plot(x, line.sel(profile=name).values, "o-", ms=3, lw=1.2, label=str(name))
-        if np.all(x > 0) and analysis._axis_transform(x) == "log":
+        if np.all(x > 0) and analysis.axis_transform(x) == "log":
             ax.set_xscale("log")
         elif np.all(x >= 0) and x.max() / max(x[x > 0].min(), 1e-300) >= 100:
             ax.set_xscale("symlog", linthresh=float(x[x > 0].min()))

@@ -97,10 +97,10 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
     names = [str(p) for p in ds["profile"].values]
     lines = [f"{len(names)} profiles x {n_cells} parameter sets"
              + (f" ({', '.join(f'{d}: {crr.sizes[d]}' for d in pdims)})" if pdims else "")]
-    fixed = [f"{c}={analysis._fmt(analysis._scalar(ds[c].values))}"
+    fixed = [f"{c}={analysis.format_value(analysis.scalar(ds[c].values))}"
              for c in analysis.SIMULATE_PARAMETERS
              if c in ds.coords and ds[c].ndim == 0
-             and analysis._scalar(ds[c].values) is not None]
+             and analysis.scalar(ds[c].values) is not None]
     if fixed:
         lines.append("fixed: " + ", ".join(fixed))
     counts = analysis.status_counts(ds)
@@ -117,7 +117,7 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
         lines.append(f"Crr at the cell {_cell_label(cell)}, and over the grid")
         cols = [f"{'Crr(cell)':>10}", f"{'min':>10}", f"{'median':>10}", f"{'max':>10}"]
     lines.append(head + " " + " ".join(cols) + f" {'ok':>5} {'locked':>6} {'failed':>6}")
-    sets = analysis._surface_labels(ds) or names
+    sets = analysis.surface_labels(ds) or names
     at_cell = analysis.select_cell(ds.isel(point=int(cell["point"])) if cell and "point"
                                    in cell else ds,
                                    {k: v for k, v in (cell or {}).items() if k != "point"})
@@ -176,7 +176,7 @@ def standard_figures(ds, result_path, sel=None, measured=None, measured_label="m
         if name == "crr-measured" and not measured:
             continue
         if name == "crr-params" and ("point" in ds["crr"].dims or not any(
-                ds["crr"].sizes[d] > 1 and analysis._is_numeric(ds["crr"][d])
+                ds["crr"].sizes[d] > 1 and analysis.is_numeric(ds["crr"][d])
                 for d in analysis.parameter_dims(ds["crr"]))):
             continue
         if name in ("contact", "crr-t") and "z" not in ds:

@@ -1,17 +1,18 @@
-"""Fixtures: synthetic results in the sweep's layout (see synthetic_results.py)."""
+"""Fixtures: synthetic results built and written by the sweep's store (synthetic_results.py)."""
 
 import numpy as np
 import pytest
 
 import rrm_fast
+from rrm_fast.sweep.store import write_netcdf
 from synthetic_results import DX, FIXED, MPD, PROFILES, RSK, SLOPE, layout, planted_crr, road, texture
 
 
 @pytest.fixture(scope="session")
 def ws_fixed():
     kw = rrm_fast.WS_CONE.kwargs()
-    fixed = {k: (np.nan if kw.get(k) is None else kw[k]) for k in FIXED if k in kw}
-    fixed.setdefault("K_static", np.nan)
+    fixed = {k: kw[k] for k in FIXED if k in kw}  # None: left to the model, as in a sweep
+    fixed.setdefault("K_static", None)
     fixed.update(kinematics="patch", geometry="deformed")
     return fixed
 
@@ -57,6 +58,4 @@ def simulated(ws_fixed):
 
 @pytest.fixture
 def result_file(simulated, tmp_path):
-    path = tmp_path / "result.nc"
-    simulated.to_netcdf(path)
-    return path
+    return write_netcdf(simulated, tmp_path / "result.nc")

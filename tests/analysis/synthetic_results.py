@@ -1,16 +1,21 @@
-"""Synthetic result Datasets in the layout of rrm_fast.sweep.run, for the analysis tests.
+"""Synthetic sweep results for the analysis tests, built by the sweep's own builder.
 
 ``planted`` builds a grid whose Crr is a known function of the parameters and the texture
 measures (the analysis must find that function back); ``simulated`` loops
 rrm_fast.simulate over a small grid, so plots and the report can re-simulate its cells.
+Both go through :func:`rrm_fast.sweep.store.build_dataset` (see :func:`layout`), so they
+have the layout, dtypes and attributes of a real result file.
 """
 
-import numpy as np
-import xarray as xr
-import yaml
+import contextlib
 
-import rrm_fast
+import numpy as np
+import pytest
+
 from rrm_fast import metadata
+from rrm_fast.profiles import Profile
+from rrm_fast.sweep.grid import Axis, Grid, SweepProfile
+from rrm_fast.sweep.store import CellResults, build_dataset
 
 DX = 5e-5
 FIXED = ("radius", "width", "load", "speed", "K_static", "contact_length",
@@ -31,42 +36,82 @@ def texture(z, dx):
 
 
 def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, status=None):
-    """A Dataset with the sweep's layout around a crr array (profile, *axes, mu_loc)."""
-    dims = ("profile", *coords)
-    n = len(profiles)
+    """A sweep result around a crr array over ``(profile, *coords)``, ``mu_loc`` last.
+
+    An adapter to :func:`rrm_fast.sweep.store.build_dataset`, which wants a grid and the
+    results of its cells rather than arrays: this builds both from the arrays.
+
+    Parameters
+    ----------
+    crr : array_like
+        Crr over ``(profile, *coords)`` [1].
+    coords : dict
+        The swept axes in order, ``mu_loc`` last: name -> values.
+    profiles : list of str
+        Profile names.
+    measures : dict
+        Texture measures per profile (name -> one value per profile); they replace the
+        ISO ones the builder computes, which the short synthetic profiles do not have.
+    zs : list of numpy.ndarray
+        Heights of each profile [m].
+    dx : float
+        Spacing of every profile [m].
+    sets : list of str, optional
+        ``profile_set`` of each profile (default: the profile names).
+    fixed : dict, optional
+        The fixed parameters (None: left to the model).
+    status : array_like of int, optional
+        Status flags like crr; default ok where crr is finite, wedge-locked elsewhere.
+
+    Returns
+    -------
+    xarray.Dataset
+    """
+    *axes, mu = coords
+    assert mu == "mu_loc", "mu_loc must be the last axis"
     crr = np.asarray(crr, dtype=float)
     if status is None:
         status = np.where(np.isfinite(crr), 0, 1).astype(np.int8)
-    no_mu = dims[:-1]
-    shape_no_mu = crr.shape[:-1]
-    length = max(z.size for z in zs)
-    zpad = np.full((n, length), np.nan)
-    for i, z in enumerate(zs):
-        zpad[i, : z.size] = z
-    ds = xr.Dataset(
-        {
-            "crr": (dims, crr),
-            "crr_std": (dims, np.abs(crr) * 0.1),
-            "locked_steps": (dims, (status == 1).astype(np.int64) * 5),
-            "status": (dims, status),
-            "crr_moment": (no_mu, np.zeros(shape_no_mu)),
-            "contact_fraction": (no_mu, np.ones(shape_no_mu)),
-            "delta_mean": (no_mu, np.full(shape_no_mu, 5e-4)),
-            "half_slots": (no_mu, np.full(shape_no_mu, 135, dtype=np.int64)),
-            "n_avg": (no_mu, np.full(shape_no_mu, 1000, dtype=np.int64)),
-            "profile_set": ("profile", list(sets or profiles)),
-            "dx": ("profile", np.full(n, dx)),
-            "length": ("profile", np.array([z.size * dx for z in zs])),
-            "sha256": ("profile", ["0" * 64] * n),
-            "z": (("profile", "sample"), zpad),
-            **{m: ("profile", np.asarray(v, dtype=float)) for m, v in measures.items()},
-        },
-        coords={"profile": list(profiles), **coords},
-    )
-    for key, value in (fixed or {}).items():
-        ds = ds.assign_coords({key: value})
-    ds.attrs["config"] = yaml.safe_dump({"model": {"mu_loc": [float(m) for m in coords["mu_loc"]]}})
+    status = np.asarray(status, dtype=np.int8)
+    grid = Grid(profiles=[SweepProfile(Profile(z, dx, name=name), s)
+                          for z, name, s in zip(zs, profiles, sets or profiles)],
+                axes=[Axis(a, {a: [float(v) for v in coords[a]]}) for a in axes],
+                mu=[float(m) for m in coords["mu_loc"]], fixed=dict(fixed or {}))
+    n, n_mu = grid.n_cells, grid.n_mu
+    results = CellResults(n, n_mu)
+    results.fill({
+        "cells": np.arange(n),
+        "crr": crr.reshape(n, n_mu),
+        "crr_std": np.abs(crr).reshape(n, n_mu) * 0.1,
+        "locked_steps": (status == 1).astype(np.int64).reshape(n, n_mu) * 5,
+        "status": status.reshape(n, n_mu),
+        "crr_moment": np.zeros(n),
+        "contact_fraction": np.ones(n),
+        "delta_mean": np.full(n, 5e-4),
+        "half_slots": np.full(n, 135, dtype=np.int64),
+        "n_avg": np.full(n, 1000, dtype=np.int64),
+        "error": [""] * n,
+        "warning": [""] * n,
+    })
+    ds = build_dataset(grid, results, resolved={"model": {"mu_loc": grid.mu}},
+                       key="0" * 64, source="tests/analysis/synthetic_results.py")
+    ds = ds.assign({m: ("profile", np.asarray(v, dtype=float)) for m, v in measures.items()})
+    ds["texture_note"][:] = ""  # the notes explain the builder's NaN measures, now replaced
     return metadata.annotate(ds, with_failed=True)
+
+
+def flat(text) -> str:
+    """``text`` with every run of whitespace made one space (a wrapped message reads the
+    same as an unwrapped one)."""
+    return " ".join(str(text).split())
+
+
+@contextlib.contextmanager
+def raises(exc_type, text):
+    """``pytest.raises(exc_type)`` whose message must contain ``text``, whitespace aside."""
+    with pytest.raises(exc_type) as info:
+        yield info
+    assert flat(text) in flat(info.value)
 
 
 PROFILES = ["P1", "P2", "P3", "P4", "P5", "P6", "P7"]
@@ -88,5 +133,3 @@ def road(seed, amplitude, n=1700, dx=DX):
     x = np.arange(n) * dx
     z = amplitude * np.sin(2 * np.pi * x / 5e-3) + 0.3 * amplitude * rng.standard_normal(n)
     return z - z.mean()
-
-

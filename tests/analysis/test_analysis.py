@@ -1,13 +1,20 @@
 """rrm_fast.analysis on synthetic results with known answers."""
 
+import ast
+import inspect
+from pathlib import Path
+
 import numpy as np
 import pytest
 import xarray as xr
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
+import rrm_fast
 from rrm_fast import analysis
 from rrm_fast.errors import RRMError
 
-from synthetic_results import MPD, RSK, SLOPE, planted_crr
+from synthetic_results import MPD, RSK, SLOPE, planted_crr, raises
 
 
 def test_planted_linear_relation_gives_its_slope_and_r2_one(planted):
@@ -76,7 +83,7 @@ def test_correlation_by_surface_uses_the_surface_mean(planted):
 
 
 def test_unknown_measured_names_are_an_error(planted):
-    with pytest.raises(RRMError, match="match no"):
+    with raises(RRMError, "match no"):
         analysis.correlate(planted, {"P1": 1.0, "nowhere": 2.0}, by="profile")
 
 
@@ -108,6 +115,20 @@ def test_calibration_with_a_fixed_dim_and_misfit_grid(planted):
     assert cal.fixed == {"mu_loc": 1e-3}
     m = analysis.misfit(planted, measured, kind="rel")
     assert m.dims == ("K", "C", "mu_loc")
+
+
+@settings(max_examples=30, deadline=None)
+@given(values=st.lists(st.floats(-0.05, 0.3), min_size=7, max_size=7),
+       kind=st.sampled_from(["rmse", "rel", "log"]))
+def test_calibration_misfit_is_the_misfit_function(planted, values, kind):
+    measured = dict(zip(planted.profile.values, values))
+    with np.errstate(all="ignore"):  # tiny or zero measured values: rel and log blow up
+        expected = analysis.misfit(planted, measured, kind=kind)
+        finite = expected.values[np.isfinite(expected.values)]
+        assume(finite.size > 0)  # otherwise calibrate refuses: no cell to choose
+        cal = analysis.calibrate(planted, measured, kind=kind, refine=None)
+    xr.testing.assert_identical(cal.misfit, expected)
+    assert cal.grid_misfit == finite.min()
 
 
 def test_calibration_by_resimulation(simulated):
@@ -159,7 +180,7 @@ def test_sobol_indices_of_an_additive_model():
 
 
 def test_sobol_needs_a_points_sweep(planted):
-    with pytest.raises(RRMError, match="points sweep"):
+    with raises(RRMError, "points sweep"):
         analysis.sobol_indices(planted)
 
 
@@ -174,7 +195,7 @@ def test_missing_salib_is_a_clear_error(monkeypatch):
         return real(name, *args, **kw)
 
     monkeypatch.setattr(builtins, "__import__", fake)
-    with pytest.raises(analysis.MissingDependencyError, match="pip install"):
+    with raises(analysis.MissingDependencyError, "pip install"):
         analysis.sobol_points({"names": ["K"], "bounds": [[1, 2]]}, 8)
 
 
@@ -204,22 +225,22 @@ def test_cell_parameters_and_resimulation_reproduce_the_grid(simulated):
 
 
 def test_select_cell_errors(planted):
-    with pytest.raises(RRMError, match="not a dimension"):
+    with raises(RRMError, "not a dimension"):
         analysis.select_cell(planted, {"speed": 3.0})
-    with pytest.raises(RRMError, match="not on the grid"):
+    with raises(RRMError, "not on the grid"):
         analysis.select_cell(planted, {"K": 3.3e8}, strict=True)
-    with pytest.raises(RRMError, match="not fully selected"):
+    with raises(RRMError, "not fully selected"):
         analysis.cell_parameters(planted, {"K": 3e8})
 
 
 def test_open_result_round_trip_and_errors(result_file, tmp_path):
     ds = analysis.open_result(result_file)
     assert "crr" in ds
-    with pytest.raises(RRMError, match="does not exist"):
+    with raises(RRMError, "does not exist"):
         analysis.open_result(tmp_path / "missing.nc")
     bad = tmp_path / "bad.nc"
     bad.write_text("not netcdf")
-    with pytest.raises(RRMError, match="cannot be read"):
+    with raises(RRMError, "cannot be read"):
         analysis.open_result(bad)
 
 
@@ -247,3 +268,35 @@ def test_sobol_indices_of_a_real_salib_points_sweep(tmp_path):
     # on this road Crr depends strongly on the damping C: it must carry a total index
     assert float(st.sel(parameter="C")) > 0.2
     assert np.all(np.isfinite(st.values))
+
+
+def test_simulate_parameters_come_from_the_parameter_registry():
+    registry = getattr(rrm_fast.params, "PARAMETERS", None)
+    if registry is not None:
+        assert analysis.SIMULATE_PARAMETERS == tuple(p for p in registry if p != "mu_loc")
+    keywords = inspect.signature(rrm_fast.simulate).parameters
+    assert set(analysis.SIMULATE_PARAMETERS) <= set(keywords)
+
+
+def test_every_public_name_is_exported():
+    for name in analysis.__all__:
+        assert getattr(analysis, name) is not None, name
+    for helper in ("is_numeric", "scalar", "format_value", "surface_labels",
+                   "align_measured", "axis_transform"):
+        assert helper in analysis.__all__
+
+
+def test_no_module_outside_the_package_uses_its_private_names():
+    root = Path(rrm_fast.__file__).parent
+    offenders = []
+    for path in root.rglob("*.py"):
+        if "analysis" in path.relative_to(root).parts:
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name)
+                    and node.value.id == "analysis" and node.attr.startswith("_")):
+                offenders.append(f"{path.name}:{node.lineno} analysis.{node.attr}")
+            if (isinstance(node, ast.ImportFrom) and "analysis" in (node.module or "")
+                    and any(a.name.startswith("_") for a in node.names)):
+                offenders.append(f"{path.name}:{node.lineno} from {node.module} import _")
+    assert not offenders

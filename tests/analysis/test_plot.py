@@ -9,6 +9,7 @@ import pytest  # noqa: E402
 
 from rrm_fast import plot  # noqa: E402
 from rrm_fast.errors import RRMError  # noqa: E402
+from synthetic_results import raises  # noqa: E402
 
 
 def written(path):
@@ -60,7 +61,7 @@ def test_default_cell_picks_middle_values_and_mu_near_1e3(planted):
 
 
 def test_unknown_profile_is_an_error(simulated):
-    with pytest.raises(RRMError, match="not in the result"):
+    with raises(RRMError, "not in the result"):
         plot.crr_series(simulated, "nowhere")
 
 

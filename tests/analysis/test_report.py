@@ -6,6 +6,7 @@ import sys
 import pytest
 
 from rrm_fast import report
+from synthetic_results import flat
 
 
 @pytest.fixture
@@ -58,7 +59,7 @@ def test_user_errors_print_a_message_and_exit_nonzero(result_file, args, message
     rc = report.main(args)
     err = capsys.readouterr().err
     assert rc == 2
-    assert message in err and "Traceback" not in err
+    assert message in flat(err) and "Traceback" not in err
 
 
 def test_module_runs_as_a_script_with_help():
