@@ -4,10 +4,17 @@ Each step takes positions ``x`` [m] and heights ``z`` [m] (NaN marks a laser dro
 and returns the new arrays with a :class:`~rrm_fast.profiles.profile.CleaningStep` that
 says how many points it touched. :func:`clean` chains them in the order of MODEL.md
 ("Inputs") and ISO 13473-1: sort, cut reference plates, interpolate dropouts, remove
-spikes (Annex E), resample to a uniform spacing, detrend by least squares.
+spikes (Annex E), resample to a uniform spacing, detrend by least squares. Which steps run,
+and with what thresholds, is a :class:`CleaningOptions`.
 """
 
 from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import numbers
+from collections.abc import Mapping
 
 import numpy as np
 
@@ -15,6 +22,7 @@ from rrm_fast.errors import ProfileError
 from rrm_fast.profiles.profile import CleaningStep
 
 __all__ = [
+    "CleaningOptions",
     "clean",
     "sort_by_distance",
     "find_plates",
@@ -31,6 +39,173 @@ __all__ = [
 
 #: Distance kept clear of a reference plate's edge [m] (the CAPTIF instrument's 2 mm).
 PLATE_BUFFER = 2e-3
+
+# Metadata of the options whose values are lengths [m] (a command line may take them in mm).
+_LENGTH = {"unit": "m"}
+
+
+@dataclasses.dataclass(frozen=True)
+class CleaningOptions:
+    """Which cleaning steps :func:`clean` runs, and their thresholds.
+
+    The defaults are those of :func:`~rrm_fast.profiles.load_profile`. Every step can be
+    switched off; a step that is off is reported with 0 points touched. The values are
+    checked when the options are made (:meth:`validate`). Make them with keywords,
+    ``CleaningOptions(spike_alpha=6.0)``, or from a mapping with :meth:`from_mapping`
+    (unknown names are a ProfileError); change some with :meth:`replace`.
+
+    Parameters
+    ----------
+    sort : bool
+        Sort by distance and merge repeated positions (False: decreasing or repeated
+        distance is an error).
+    cut_plates : bool or None
+        Cut the reference plates at the ends (heights above ``plate_threshold``). None:
+        cut when ``plate_threshold`` is given; load_profile also cuts CAPTIF files'
+        plates (threshold 30 mm).
+    plate_threshold : float or None
+        Heights above this at the ends are plates [m].
+    x_range : (float, float) or None
+        Keep only ``start <= x <= end`` [m], after cutting the plates.
+    interpolate_dropouts : bool
+        Fill NaN heights, linear inside, nearest at the ends (False: a NaN is an error).
+    max_dropout : float
+        Largest allowed fraction of dropouts in the part kept after cutting [1].
+    despike : bool
+        Replace spikes (ISO 13473-1 Annex E) by interpolation.
+    spike_alpha : float
+        Spike threshold factor alpha [1]: a jump of alpha times the spacing between
+        neighbours is a spike (6 for chipseal, as the CAPTIF software uses).
+    resample : bool
+        Resample linearly to a uniform spacing (False: uneven spacing is an error).
+    dx : float or None
+        Spacing of the uniform grid [m]; None: the median spacing.
+    detrend : bool
+        Subtract the least-squares line a + b x.
+    """
+
+    sort: bool = True
+    cut_plates: bool | None = None
+    plate_threshold: float | None = dataclasses.field(default=None, metadata=_LENGTH)
+    x_range: tuple[float, float] | None = dataclasses.field(default=None, metadata=_LENGTH)
+    interpolate_dropouts: bool = True
+    max_dropout: float = 0.2
+    despike: bool = True
+    spike_alpha: float = 3.0
+    resample: bool = True
+    dx: float | None = dataclasses.field(default=None, metadata=_LENGTH)
+    detrend: bool = True
+
+    def __post_init__(self):
+        self.validate()
+        # Canonical types, so that equal options compare (and hash) equal: 6 and 6.0,
+        # numpy and Python bools, a list and a tuple for x_range.
+        for name in self.fields():
+            v = getattr(self, name)
+            if isinstance(v, (bool, np.bool_)):
+                v = bool(v)
+            elif isinstance(v, numbers.Real):
+                v = float(v)
+            elif v is not None:
+                v = tuple(float(e) for e in v)
+            object.__setattr__(self, name, v)
+
+    @classmethod
+    def fields(cls) -> tuple:
+        """The option names, in the order of the cleaning chain."""
+        return tuple(f.name for f in dataclasses.fields(cls))
+
+    @classmethod
+    def lengths(cls) -> tuple:
+        """The names of the options whose values are lengths [m]."""
+        return tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get("unit") == "m")
+
+    @classmethod
+    def from_mapping(cls, mapping=None, /, **options) -> CleaningOptions:
+        """The defaults with the options of ``mapping`` and the keywords applied.
+
+        Parameters
+        ----------
+        mapping : Mapping, optional
+            Option name -> value (e.g. a config entry's cleaning options).
+        **options
+            More options; they win over ``mapping``.
+
+        Raises
+        ------
+        rrm_fast.errors.ProfileError
+            An unknown option name (the known ones are listed) or a bad value.
+        """
+        return cls().replace(mapping, **options)
+
+    def replace(self, mapping=None, /, **changes) -> CleaningOptions:
+        """A copy with the options of ``mapping`` and the keywords changed.
+
+        Raises
+        ------
+        rrm_fast.errors.ProfileError
+            An unknown option name (the known ones are listed) or a bad value.
+        """
+        if mapping is not None and not isinstance(mapping, Mapping):
+            raise ProfileError(
+                f"cleaning options must be a mapping of option names to values, got "
+                f"{type(mapping).__name__}; pass a dict or keywords."
+            )
+        changes = {**(mapping or {}), **changes}
+        for name in changes:
+            if name not in self.fields():
+                near = difflib.get_close_matches(str(name), self.fields(), n=1)
+                hint = f"did you mean {near[0]!r}? " if near else ""
+                raise ProfileError(
+                    f"unknown cleaning option {name!r}; {hint}the options are "
+                    f"{', '.join(self.fields())}."
+                )
+        return dataclasses.replace(self, **changes) if changes else self
+
+    def validate(self) -> None:
+        """Check every value (done when the options are made).
+
+        Raises
+        ------
+        rrm_fast.errors.ProfileError
+            Naming the first bad option, its value and what is allowed.
+        """
+        for name in ("sort", "cut_plates", "interpolate_dropouts", "despike", "resample", "detrend"):
+            v = getattr(self, name)
+            auto = name == "cut_plates" and v is None
+            _require(auto or isinstance(v, (bool, np.bool_)), name, v,
+                     "True or False" + (" (or None: automatic)" if name == "cut_plates" else ""))
+        _require(self.plate_threshold is None or _finite(self.plate_threshold), "plate_threshold",
+                 self.plate_threshold, "a finite height [m] or None")
+        r = self.x_range
+        pair = isinstance(r, (tuple, list, np.ndarray)) and len(r) == 2 and all(map(_finite, r))
+        _require(r is None or (pair and r[0] < r[1]), "x_range", r,
+                 "(start, end) with start < end [m], or None")
+        _require(_finite(self.max_dropout) and 0 <= self.max_dropout <= 1, "max_dropout",
+                 self.max_dropout, "a fraction in [0, 1]")
+        _require(_finite(self.spike_alpha) and self.spike_alpha > 0, "spike_alpha",
+                 self.spike_alpha, "a positive factor [1] (ISO 13473-1 Annex E uses 3)")
+        _require(self.dx is None or (_finite(self.dx) and self.dx > 0), "dx", self.dx,
+                 "a positive spacing [m], or None (the median spacing)")
+
+    @property
+    def texture_spike_alpha(self) -> float | None:
+        """Spike threshold alpha [1] for the ISO chain of the texture measures.
+
+        ``spike_alpha``, or None when ``despike`` is off: a profile's MPD treats spikes as
+        its cleaning did (:func:`~rrm_fast.profiles.texture_measures` takes it).
+        """
+        return self.spike_alpha if self.despike else None
+
+
+def _finite(v) -> bool:
+    """A real number (not a bool), finite."""
+    return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) and math.isfinite(v)
+
+
+def _require(ok, name, value, allowed):
+    if not ok:
+        raise ProfileError(f"cleaning option {name} = {value!r} must be {allowed}.")
 
 
 def sort_by_distance(x, z, *, sort=True, label="profile"):
@@ -258,7 +433,7 @@ def spike_mask(z, spacing, alpha):
     return mask
 
 
-def despike(x, z, *, alpha=3.0):
+def despike(x, z, *, alpha=CleaningOptions.spike_alpha):
     """Replace spikes (:func:`spike_mask`) by interpolation, as for dropouts.
 
     Returns
@@ -341,43 +516,20 @@ def detrend(z, dx):
     return z - (a + b * x), CleaningStep("detrend", int(z.size), f"removed a = {a:.6g} m, b = {b:.6g}")
 
 
-def clean(
-    x,
-    z,
-    *,
-    label="profile",
-    sort=True,
-    cut_plates_=False,
-    plate_threshold=None,
-    x_range=None,
-    interpolate_dropouts_=True,
-    max_dropout=0.2,
-    despike_=True,
-    spike_alpha=3.0,
-    resample=True,
-    dx=None,
-    detrend_=True,
-):
+def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **overrides):
     """Run the cleaning chain on raw readings (see :func:`~rrm_fast.profiles.load_profile`).
 
     Parameters
     ----------
     x, z : numpy.ndarray
         Positions [m] (finite) and heights [m] (NaN = dropout).
+    options : CleaningOptions, optional
+        Which steps run and their thresholds; default ``CleaningOptions()``.
     label : str
         Name of the input in error messages.
-    sort, cut_plates_, interpolate_dropouts_, despike_, resample, detrend_ : bool
-        Switch each step on or off (a step that is off is reported with 0 touched).
-    plate_threshold : float, optional
-        Plate height threshold [m] (needed when ``cut_plates_``).
-    x_range : (float, float), optional
-        Explicit range to keep [m], applied after plates.
-    max_dropout : float
-        Largest allowed dropout fraction [1].
-    spike_alpha : float
-        Spike threshold factor [1].
-    dx : float, optional
-        Spacing of the uniform grid [m]; default the median spacing.
+    **overrides
+        Options that replace those of ``options`` (any :class:`CleaningOptions` field,
+        e.g. ``despike=False``).
 
     Returns
     -------
@@ -389,25 +541,30 @@ def clean(
         True where a height fills a dropout.
     report : tuple of CleaningStep
     """
+    opts = (CleaningOptions() if options is None else options).replace(overrides)
     x = np.asarray(x, dtype=np.float64)
     z = np.asarray(z, dtype=np.float64)
     report = []
-    x, z, steps = sort_by_distance(x, z, sort=sort, label=label)
+    x, z, steps = sort_by_distance(x, z, sort=opts.sort, label=label)
     report += steps
-    if cut_plates_:
-        if plate_threshold is None:
-            raise ProfileError(f"{label}: cut_plates needs plate_threshold [m] (heights above it are plates).")
-        x, z, step = cut_plates(x, z, float(plate_threshold), label=label)
+    cut = opts.cut_plates if opts.cut_plates is not None else opts.plate_threshold is not None
+    if cut:
+        if opts.plate_threshold is None:
+            raise ProfileError(
+                f"{label}: cut_plates=True needs plate_threshold [m] (heights above it at the "
+                "ends are plates); give it, or use x_range."
+            )
+        x, z, step = cut_plates(x, z, opts.plate_threshold, label=label)
     else:
         step = CleaningStep("cut_plates", 0, "off")
     report.append(step)
-    if x_range is not None:
-        x, z, step = cut_range(x, z, x_range, label=label)
+    if opts.x_range is not None:
+        x, z, step = cut_range(x, z, opts.x_range, label=label)
         report.append(step)
     if x.size < 2:
         raise ProfileError(f"{label}: fewer than 2 samples left; give a longer profile.")
-    if interpolate_dropouts_:
-        z, dropouts, step = interpolate_dropouts(x, z, max_dropout=max_dropout, label=label)
+    if opts.interpolate_dropouts:
+        z, dropouts, step = interpolate_dropouts(x, z, max_dropout=opts.max_dropout, label=label)
     else:
         dropouts = np.isnan(z)
         if dropouts.any():
@@ -417,24 +574,24 @@ def clean(
             )
         step = CleaningStep("dropouts", 0, "off")
     report.append(step)
-    if despike_:
-        z, spikes, step = despike(x, z, alpha=float(spike_alpha))
+    if opts.despike:
+        z, spikes, step = despike(x, z, alpha=opts.spike_alpha)
     else:
         step = CleaningStep("spikes", 0, "off")
     report.append(step)
-    if resample:
-        z, dx_out, dropouts, step = resample_uniform(x, z, dropouts, dx=dx, label=label)
+    if opts.resample:
+        z, dx_out, dropouts, step = resample_uniform(x, z, dropouts, dx=opts.dx, label=label)
     else:
-        steps_ = np.diff(x)
-        dx_out = float(np.median(steps_)) if dx is None else float(dx)
-        if not np.all(np.abs(steps_ - dx_out) <= 1e-6 * dx_out):
+        spacings = np.diff(x)
+        dx_out = float(np.median(spacings)) if opts.dx is None else opts.dx
+        if not np.all(np.abs(spacings - dx_out) <= 1e-6 * dx_out):
             raise ProfileError(
-                f"{label}: spacing is not uniform ({_mm(steps_.min())}..{_mm(steps_.max())}) "
+                f"{label}: spacing is not uniform ({_mm(spacings.min())}..{_mm(spacings.max())}) "
                 "and resample=False; pass resample=True."
             )
         step = CleaningStep("resample", 0, "off")
     report.append(step)
-    if detrend_:
+    if opts.detrend:
         z, step = detrend(z, dx_out)
     else:
         step = CleaningStep("detrend", 0, "off")

@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from rrm_fast.errors import ProfileError
-from rrm_fast.profiles.clean import clean
+from rrm_fast.profiles.clean import CleaningOptions, clean
 from rrm_fast.profiles.profile import CleaningStep, Profile
 
 __all__ = ["load_profile", "read_raw", "captif_paths", "UNITS", "CAPTIF_PLATE_THRESHOLD"]
@@ -139,21 +139,12 @@ def read_raw(path, *, fmt=None, units="mm", dx=None):
 
 def load_profile(
     path,
+    options: CleaningOptions | None = None,
     *,
     fmt=None,
     units="mm",
-    dx=None,
     name=None,
-    sort=True,
-    cut_plates=None,
-    plate_threshold=None,
-    x_range=None,
-    interpolate_dropouts=True,
-    max_dropout=0.2,
-    despike=True,
-    spike_alpha=3.0,
-    resample=True,
-    detrend=True,
+    **overrides,
 ) -> Profile:
     """Read a measured profile and clean it into a uniform, detrended :class:`Profile`.
 
@@ -161,46 +152,30 @@ def load_profile(
     sort by distance, cut reference plates (and/or keep ``x_range``), interpolate dropouts
     (linear inside, nearest at the ends), remove spikes (ISO 13473-1 Annex E, threshold
     ``spike_alpha``), resample linearly to a uniform ``dx`` and subtract the least-squares
-    line (MODEL.md, "Inputs"). Every step can be switched off. A NetCDF file written by
-    :meth:`Profile.to_netcdf` holds a profile that is already clean: it is returned as
-    stored (same checksum) and the cleaning options are not applied again.
+    line (MODEL.md, "Inputs"). Every step can be switched off (:class:`CleaningOptions`).
+    A NetCDF file written by :meth:`Profile.to_netcdf` holds a profile that is already
+    clean: it is returned as stored (same checksum) and the cleaning options are not
+    applied again.
 
     Parameters
     ----------
     path : str or os.PathLike
         The file (see :mod:`rrm_fast.profiles.io` for the formats).
+    options : CleaningOptions, optional
+        The cleaning; default ``CleaningOptions()``. Its ``dx`` [m] is also the spacing
+        of a 1-D ``.npy`` array of heights, where it is required. Plate cutting left
+        automatic (``cut_plates=None``) is on for CAPTIF files, threshold 30 mm.
     fmt : str, optional
         ``text`` (or ``csv``), ``captif``, ``npy``, ``netcdf`` or ``surfacetopography``;
         guessed from the suffix when None.
     units : str
         Length unit of the file's columns, both x and z (default ``mm``). CAPTIF files are
         always mm; NetCDF files carry metres.
-    dx : float, optional
-        Uniform spacing [m] to resample to (default: the median spacing); also the
-        spacing of a 1-D ``.npy`` array of heights, where it is required.
     name : str, optional
         Profile name; default the file stem.
-    sort : bool
-        Sort by distance (False: decreasing distance is an error).
-    cut_plates : bool, optional
-        Cut reference plates (heights above ``plate_threshold`` at the ends). Default: on
-        for CAPTIF files (threshold 30 mm), off otherwise.
-    plate_threshold : float, optional
-        Plate height threshold [m]; giving it switches plate cutting on.
-    x_range : (float, float), optional
-        Keep only this range of distance [m] (in the file's own x, after conversion).
-    interpolate_dropouts : bool
-        Fill NaN heights; if False a NaN height is an error.
-    max_dropout : float
-        Largest allowed fraction of dropouts in the part kept after cutting [1].
-    despike : bool
-        Replace spikes by interpolation.
-    spike_alpha : float
-        Spike threshold factor alpha [1] (a jump of alpha times the spacing).
-    resample : bool
-        Resample to a uniform spacing (False: uneven spacing is an error).
-    detrend : bool
-        Subtract the least-squares line a + b x.
+    **overrides
+        Cleaning options that replace those of ``options``, e.g. ``spike_alpha=6.0``,
+        ``dx=5e-5`` [m], ``cut_plates=False`` (the fields of :class:`CleaningOptions`).
 
     Returns
     -------
@@ -210,46 +185,24 @@ def load_profile(
     Raises
     ------
     rrm_fast.errors.ProfileError
-        Unreadable or malformed file (file, line and problem named), or a profile the
-        cleaning cannot rescue.
+        Unreadable or malformed file (file, line and problem named), a cleaning the
+        profile cannot survive, or an unknown or bad cleaning option.
     """
+    opts = (CleaningOptions() if options is None else options).replace(overrides)
     path = Path(path)
     label = str(path)
     fmt_used = detect_format(path) if (fmt is None and path.is_file()) else fmt
     if fmt_used is not None and str(fmt_used).lower() == "netcdf":
         return _read_netcdf(path, name)
-    x, z, fmt_used = read_raw(path, fmt=fmt, units=units, dx=dx)
+    x, z, fmt_used = read_raw(path, fmt=fmt, units=units, dx=opts.dx)
     if x.size == 0:
         raise ProfileError(f"{label}: no data rows; the file holds no profile.")
     if x.size < 2:
         raise ProfileError(f"{label}: only {x.size} data row; a profile needs at least 2.")
-    if plate_threshold is not None and cut_plates is None:
-        cut_plates = True
-    if cut_plates is None:
-        cut_plates = fmt_used == "captif"
-    if cut_plates and plate_threshold is None:
-        if fmt_used != "captif":
-            raise ProfileError(
-                f"{label}: cut_plates=True needs plate_threshold [m] for a {fmt_used} file "
-                "(heights above it at the ends are plates), or use x_range."
-            )
-        plate_threshold = CAPTIF_PLATE_THRESHOLD
-    z_clean, dx_out, dropouts, report = clean(
-        x,
-        z,
-        label=label,
-        sort=sort,
-        cut_plates_=bool(cut_plates),
-        plate_threshold=plate_threshold,
-        x_range=x_range,
-        interpolate_dropouts_=interpolate_dropouts,
-        max_dropout=max_dropout,
-        despike_=despike,
-        spike_alpha=spike_alpha,
-        resample=resample,
-        dx=dx,
-        detrend_=detrend,
-    )
+    if fmt_used == "captif" and opts.cut_plates is not False and opts.plate_threshold is None:
+        # The CAPTIF instrument scans a reference plate at each end: cut them unless told not to.
+        opts = opts.replace(cut_plates=True, plate_threshold=CAPTIF_PLATE_THRESHOLD)
+    z_clean, dx_out, dropouts, report = clean(x, z, opts, label=label)
     return Profile(
         z=z_clean,
         dx=dx_out,

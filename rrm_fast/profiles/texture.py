@@ -27,7 +27,7 @@ import numpy as np
 from scipy import signal
 
 from rrm_fast.errors import ProfileError
-from rrm_fast.profiles.clean import fill_gaps, spike_mask
+from rrm_fast.profiles.clean import CleaningOptions, fill_gaps, spike_mask
 from rrm_fast.profiles.profile import Profile
 
 __all__ = [
@@ -126,7 +126,7 @@ def texture_measures(
     profile: Profile,
     *,
     spacing=0.5e-3,
-    spike_alpha=3.0,
+    spike_alpha=CleaningOptions.spike_alpha,
     max_segment_dropout=0.1,
     max_segment_spikes=0.05,
 ) -> TextureMeasures:
@@ -139,8 +139,9 @@ def texture_measures(
     spacing : float
         ISO resampling interval [m]: 0.5e-3 (default) or 1.0e-3; at least ``profile.dx``.
     spike_alpha : float or None
-        Spike threshold factor alpha [1] on the resampled profile (ISO Annex E); None
-        switches spike handling off.
+        Spike threshold factor alpha [1] on the resampled profile (ISO Annex E); default
+        the cleaning's (:class:`~rrm_fast.profiles.CleaningOptions`); None switches spike
+        handling off (``CleaningOptions.texture_spike_alpha`` follows the cleaning).
     max_segment_dropout : float
         Largest dropout ratio of a valid segment [1].
     max_segment_spikes : float
@@ -196,7 +197,7 @@ def mean_profile_depth(
     profile: Profile,
     *,
     spacing=0.5e-3,
-    spike_alpha=3.0,
+    spike_alpha=CleaningOptions.spike_alpha,
     max_segment_dropout=0.1,
     max_segment_spikes=0.05,
 ):

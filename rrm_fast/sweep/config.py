@@ -26,6 +26,7 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from rrm_fast.errors import ConfigError
 from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, pint_unit
+from rrm_fast.profiles.clean import CleaningOptions
 
 __all__ = ["PARAMETERS", "Parameter", "SweepConfig", "load_config", "to_si"]
 
@@ -137,17 +138,18 @@ TireSection = _section("tire")
 RubberSection = _section("rubber")
 TreadSection = _section("tread")
 
-# Keys of a profile entry that are passed to rrm_fast.profiles.load_profile.
-CLEANING_KEYS = ("fmt", "units", "sort", "cut_plates", "plate_threshold", "x_range",
-                 "interpolate_dropouts", "max_dropout", "despike", "spike_alpha",
-                 "resample", "detrend")
+# Keys of a profile entry that are passed to rrm_fast.profiles.load_profile: the reader's
+# and every cleaning option (dx, shared with surrogates, is a field of its own).
+CLEANING_OPTIONS = tuple(k for k in CleaningOptions.fields() if k != "dx")
+CLEANING_KEYS = ("fmt", "units") + CLEANING_OPTIONS
 
 
-class ProfileEntry(_Strict):
+class _ProfileEntry(_Strict):
     """One entry of ``profiles:``: a surrogate, a file, or a set of files (a glob).
 
     A surrogate takes ``length``, ``dx`` [m] and ``seed``; a file or a set takes ``dx``
-    (resampling spacing [m]) and the cleaning options of ``load_profile``.
+    (resampling spacing [m]) and the cleaning options of ``load_profile``
+    (:class:`rrm_fast.profiles.CleaningOptions` checks them).
     """
 
     name: str | None = None
@@ -160,16 +162,6 @@ class ProfileEntry(_Strict):
     seed: int | None = None
     fmt: str | None = None
     units: str | None = None
-    sort: bool | None = None
-    cut_plates: bool | None = None
-    plate_threshold: float | None = None
-    x_range: tuple[float, float] | None = None
-    interpolate_dropouts: bool | None = None
-    max_dropout: float | None = Field(default=None, ge=0, le=1)
-    despike: bool | None = None
-    spike_alpha: float | None = Field(default=None, gt=0)
-    resample: bool | None = None
-    detrend: bool | None = None
 
     @field_validator("length", "dx", mode="before")
     @classmethod
@@ -200,11 +192,14 @@ class ProfileEntry(_Strict):
         if kind == "surrogate":
             extra = [k for k in CLEANING_KEYS if getattr(self, k) is not None]
             if extra:
-                raise ValueError(f"{', '.join(extra)} apply to profile files, not to a "
-                                 "surrogate; drop them.")
+                raise ValueError(f"{', '.join(extra)} {'applies' if len(extra) == 1 else 'apply'} "
+                                 "to profile files, not to a surrogate; drop "
+                                 f"{'it' if len(extra) == 1 else 'them'}.")
         elif self.length is not None or self.seed is not None:
             raise ValueError("'length' and 'seed' apply to surrogates only; use x_range to "
                              "shorten a file profile.")
+        else:
+            self.options()  # a ProfileError (a ValueError) names the option and the fix
         return self
 
     @property
@@ -217,6 +212,22 @@ class ProfileEntry(_Strict):
         if self.dx is not None:
             out["dx"] = self.dx
         return out
+
+    def options(self) -> CleaningOptions:
+        """The cleaning options of this entry (defaults where it sets none)."""
+        given = self.cleaning()
+        return CleaningOptions.from_mapping({k: v for k, v in given.items()
+                                             if k in CleaningOptions.fields()})
+
+
+def _profile_entry():
+    from pydantic import create_model
+
+    return create_model("ProfileEntry", __base__=_ProfileEntry,
+                        **{k: (Any, None) for k in CLEANING_OPTIONS})
+
+
+ProfileEntry = _profile_entry()
 
 
 class Range(_Strict):

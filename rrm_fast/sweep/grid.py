@@ -22,6 +22,7 @@ import numpy as np
 
 from rrm_fast import metadata
 from rrm_fast.errors import ConfigError, ProfileError, RRMError
+from rrm_fast.profiles.clean import CleaningOptions
 
 __all__ = ["THROUGHPUT", "Axis", "CellError", "Grid", "SweepProfile", "Task", "build_grid",
            "compute_cells", "estimate_costs", "make_tasks", "resolve_profiles"]
@@ -57,7 +58,7 @@ class SweepProfile:
 
     profile: object  # rrm_fast.profiles.Profile
     set: str
-    spike_alpha: float | None = 3.0  # the cleaning's spike threshold, used for MPD too
+    spike_alpha: float | None = CleaningOptions.spike_alpha  # the cleaning's, used for MPD
 
 
 @dataclass(frozen=True)
@@ -174,7 +175,8 @@ def resolve_profiles(config) -> list[SweepProfile]:
                     f"relative to the config file, {str(config.base_dir)!r}); fix 'file'."
                 )
             p = load_profile(path, name=entry.name, **entry.cleaning())
-            out.append(SweepProfile(p, entry.set or p.name, _spike_alpha(entry.cleaning())))
+            out.append(SweepProfile(p, entry.set or p.name,
+                                    entry.options().texture_spike_alpha))
         else:
             pattern = str(config.path(entry.files))
             paths = sorted(glob.glob(pattern))
@@ -185,7 +187,7 @@ def resolve_profiles(config) -> list[SweepProfile]:
                 )
             for path in paths:
                 out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set,
-                                        _spike_alpha(entry.cleaning())))
+                                        entry.options().texture_spike_alpha))
     seen = {}
     for sp in out:
         if sp.profile.name in seen:
@@ -196,11 +198,6 @@ def resolve_profiles(config) -> list[SweepProfile]:
             )
         seen[sp.profile.name] = sp.profile.source or sp.set
     return out
-
-
-def _spike_alpha(cleaning: dict):
-    """The spike threshold a profile was cleaned with (None: spike handling off)."""
-    return cleaning.get("spike_alpha", 3.0) if cleaning.get("despike", True) else None
 
 
 def build_grid(config, profiles) -> Grid:

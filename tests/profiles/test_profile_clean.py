@@ -1,10 +1,16 @@
-"""Cleaning: every step, its count, and the defaults on the real CAPTIF files."""
+"""Cleaning: every step, its count, the defaults on the real CAPTIF files, the options."""
+
+import dataclasses
+import inspect
 
 import numpy as np
 import pytest
+from hypothesis import assume, given
+from hypothesis import strategies as st
 
+from helpers import raises
 from rrm_fast.errors import ProfileError
-from rrm_fast.profiles import load_profile
+from rrm_fast.profiles import CleaningOptions, captif_paths, load_profile, texture_measures
 from rrm_fast.profiles.clean import (
     clean,
     cut_plates,
@@ -17,6 +23,7 @@ from rrm_fast.profiles.clean import (
     sort_by_distance,
 )
 from rrm_fast.profiles.io import read_raw
+from rrm_fast.profiles.texture import mean_profile_depth
 
 
 def test_sort_counts_moved_points():
@@ -34,7 +41,7 @@ def test_duplicates_are_averaged():
 
 
 def test_unsorted_refused_without_sort():
-    with pytest.raises(ProfileError, match="sample 2"):
+    with raises(ProfileError, match="sample 2"):
         sort_by_distance(np.array([0.0, 1.0, 1.0]), np.zeros(3), sort=False)
 
 
@@ -56,7 +63,7 @@ def test_no_plates_and_all_plate():
     x = np.arange(100) * 1e-4
     xc, _, step = cut_plates(x, np.zeros(100), 30e-3)
     assert step.touched == 0 and xc.size == 100
-    with pytest.raises(ProfileError, match="leaves no profile"):
+    with raises(ProfileError, match="leaves no profile"):
         cut_plates(x, np.full(100, 0.05), 30e-3)
 
 
@@ -64,9 +71,9 @@ def test_x_range():
     x = np.arange(100) * 1e-3
     xc, zc, step = cut_range(x, x.copy(), (0.01, 0.02))
     assert xc[0] == pytest.approx(0.01) and xc[-1] == pytest.approx(0.02) and step.touched == 89
-    with pytest.raises(ProfileError, match="start < end"):
+    with raises(ProfileError, match="start < end"):
         cut_range(x, x, (0.02, 0.01))
-    with pytest.raises(ProfileError, match="fewer than 2 samples"):
+    with raises(ProfileError, match="fewer than 2 samples"):
         cut_range(x, x, (5.0, 6.0))
 
 
@@ -81,7 +88,7 @@ def test_dropouts_linear_inside_nearest_at_ends():
 
 def test_dropout_limit():
     z = np.array([0.0, np.nan, np.nan, 1.0, 2.0])
-    with pytest.raises(ProfileError, match=r"40\.0 % of the heights are dropouts, above the allowed 20\.0 %"):
+    with raises(ProfileError, match=r"40\.0 % of the heights are dropouts, above the allowed 20\.0 %"):
         interpolate_dropouts(np.arange(5.0), z)
     interpolate_dropouts(np.arange(5.0), z, max_dropout=0.5)
 
@@ -92,12 +99,12 @@ def test_dropout_fraction_is_of_the_part_kept_after_plates():
     z[:300] = np.nan  # 30 % dropouts overall ...
     z[300:350] = 40e-3  # ... all of them before the plate edge
     z[400:450] = np.nan  # 5 % of what is kept
-    zc, dx, drop, report = clean(x, z, cut_plates_=True, plate_threshold=30e-3)
+    zc, dx, drop, report = clean(x, z, cut_plates=True, plate_threshold=30e-3)
     steps = {s.name: s for s in report}
     assert steps["cut_plates"].touched == 370
     assert steps["dropouts"].touched == 50
-    with pytest.raises(ProfileError, match="dropouts"):
-        clean(x, z, cut_plates_=False)
+    with raises(ProfileError, match="dropouts"):
+        clean(x, z, cut_plates=False)
 
 
 def test_spikes_annex_e():
@@ -120,7 +127,7 @@ def test_resample_counts_and_uniform_passthrough():
     xu = np.arange(10) * 2e-4
     zu, dxu, _, stepu = resample_uniform(xu, xu.copy())
     assert stepu.touched == 0 and dxu == pytest.approx(2e-4)
-    with pytest.raises(ProfileError, match="positive"):
+    with raises(ProfileError, match="positive"):
         resample_uniform(x, z, dx=-1.0)
 
 
@@ -153,9 +160,9 @@ def test_every_step_can_be_switched_off(tmp_path):
     }
     q = tmp_path / "q.csv"
     q.write_text("0,1\n1,nan\n2.5,3\n")
-    with pytest.raises(ProfileError, match="interpolate_dropouts=False"):
+    with raises(ProfileError, match="interpolate_dropouts=False"):
         load_profile(q, interpolate_dropouts=False)
-    with pytest.raises(ProfileError, match="not uniform.*resample=False"):
+    with raises(ProfileError, match="not uniform.*resample=False"):
         load_profile(q, resample=False, max_dropout=0.5)
 
 
@@ -167,7 +174,7 @@ def test_plate_threshold_switches_cutting_on_for_text(tmp_path):
     prof = load_profile(p, plate_threshold=30e-3)
     cut = {s.name: s for s in prof.report}["cut_plates"]
     assert cut.touched > 0 and prof.z.max() < 2e-3
-    with pytest.raises(ProfileError, match="needs plate_threshold"):
+    with raises(ProfileError, match="needs plate_threshold"):
         load_profile(p, cut_plates=True)
     prof2 = load_profile(p, x_range=(20e-3, 80e-3))
     assert prof2.length == pytest.approx(60e-3, abs=2e-4)
@@ -175,8 +182,6 @@ def test_plate_threshold_switches_cutting_on_for_text(tmp_path):
 
 def test_captif_cleaning_counts(captif_profiles):
     """Each step's count on station_0, checked against an independent count from the raw file."""
-    from rrm_fast.profiles import captif_paths
-
     prof = captif_profiles["station_0"]
     steps = {s.name: s for s in prof.report}
     assert [s.name for s in prof.report] == ["sort", "duplicates", "cut_plates", "dropouts", "spikes", "resample", "detrend"]
@@ -194,10 +199,121 @@ def test_captif_cleaning_counts(captif_profiles):
 
 
 def test_captif_defaults_cut_plates(captif_profiles):
-    from rrm_fast.profiles import captif_paths
-
     for key, prof in captif_profiles.items():
         assert prof.z.max() < 20e-3, key  # no 47 mm plate left
         assert {s.name: s for s in prof.report}["cut_plates"].touched > 2000
     kept = load_profile(captif_paths()["station_0"], cut_plates=False, max_dropout=0.5)
     assert kept.z.max() > 30e-3
+
+
+# --- CleaningOptions ------------------------------------------------------------------
+
+# The defaults load_profile had before CleaningOptions held them (cut_plates None: automatic).
+LOAD_PROFILE_DEFAULTS = dict(
+    sort=True, cut_plates=None, plate_threshold=None, x_range=None, interpolate_dropouts=True,
+    max_dropout=0.2, despike=True, spike_alpha=3.0, resample=True, dx=None, detrend=True,
+)
+
+
+def test_options_defaults_are_load_profiles():
+    assert dataclasses.asdict(CleaningOptions()) == LOAD_PROFILE_DEFAULTS
+    assert CleaningOptions.fields() == tuple(LOAD_PROFILE_DEFAULTS)
+    assert CleaningOptions.lengths() == ("plate_threshold", "x_range", "dx")
+    path = captif_paths()["station_0"]
+    implicit = load_profile(path)
+    for explicit in (load_profile(path, CleaningOptions()), load_profile(path, **LOAD_PROFILE_DEFAULTS)):
+        assert explicit.sha256 == implicit.sha256 and explicit.report == implicit.report
+
+
+def test_spike_alpha_default_is_one_constant():
+    alpha = CleaningOptions().spike_alpha
+    for func in (texture_measures, mean_profile_depth):
+        assert inspect.signature(func).parameters["spike_alpha"].default == alpha
+    assert inspect.signature(despike).parameters["alpha"].default == alpha
+
+
+def test_options_and_keywords_give_the_same_profile():
+    path = captif_paths()["station_1"]
+    by_keywords = load_profile(path, spike_alpha=6, x_range=(0.2, 1.0), dx=5e-5)
+    by_options = load_profile(path, CleaningOptions(spike_alpha=6.0, x_range=[0.2, 1.0], dx=5e-5))
+    assert by_keywords.sha256 == by_options.sha256
+    # A keyword wins over the options it is given with.
+    off = load_profile(path, CleaningOptions(spike_alpha=6.0), despike=False)
+    assert {s.name: s.detail for s in off.report}["spikes"] == "off"
+
+
+def test_clean_takes_options_and_overrides():
+    x = np.arange(200) * 1e-4
+    z = np.sin(x * 2e3) * 1e-4
+    z[[50, 51]] = 5e-3  # a spike
+    base = clean(x, z)
+    assert clean(x, z, CleaningOptions())[3] == base[3]
+    no_spikes = clean(x, z, CleaningOptions(), despike=False)
+    assert {s.name: s.touched for s in base[3]}["spikes"] > 0
+    assert {s.name: s.touched for s in no_spikes[3]}["spikes"] == 0
+    # cut_plates=None: cut when a threshold is given.
+    x = np.arange(1000) * 1e-4
+    z = np.where((x < 0.01) | (x > 0.09), 40e-3, 0.0)
+    assert {s.name: s.touched for s in clean(x, z, plate_threshold=30e-3)[3]}["cut_plates"] > 0
+
+
+@pytest.mark.parametrize("call", [
+    lambda: CleaningOptions.from_mapping({"spike_alhpa": 6}),
+    lambda: CleaningOptions().replace(spike_alhpa=6),
+    lambda: load_profile(captif_paths()["station_0"], spike_alhpa=6),
+    lambda: clean(np.arange(3.0), np.zeros(3), spike_alhpa=6),
+])
+def test_unknown_option_is_named_with_a_suggestion(call):
+    with pytest.raises(ProfileError) as info:
+        call()
+    message = " ".join(str(info.value).split())
+    assert "unknown cleaning option 'spike_alhpa'; did you mean 'spike_alpha'?" in message
+    assert "the options are sort, cut_plates, plate_threshold" in message
+
+
+def test_options_must_be_a_mapping():
+    with raises(ProfileError, match="must be a mapping .* got list"):
+        CleaningOptions.from_mapping([("despike", False)])
+
+
+@pytest.mark.parametrize("name, value, allowed", [
+    ("sort", "yes", "True or False"),
+    ("cut_plates", 1, "True or False (or None: automatic)"),
+    ("plate_threshold", float("nan"), "a finite height [m] or None"),
+    ("x_range", (0.2, 0.1), "(start, end) with start < end [m], or None"),
+    ("x_range", 0.1, "(start, end) with start < end [m], or None"),
+    ("max_dropout", 1.5, "a fraction in [0, 1]"),
+    ("max_dropout", True, "a fraction in [0, 1]"),
+    ("spike_alpha", 0, "a positive factor [1]"),
+    ("dx", -1e-4, "a positive spacing [m], or None"),
+])
+def test_bad_option_values(name, value, allowed):
+    with pytest.raises(ProfileError) as info:
+        CleaningOptions(**{name: value})
+    message = " ".join(str(info.value).split())
+    assert message.startswith(f"cleaning option {name} = {value!r} must be {allowed}")
+    with pytest.raises(ProfileError):
+        CleaningOptions.from_mapping({name: value})
+
+
+def test_texture_spike_alpha_follows_despike():
+    assert CleaningOptions(spike_alpha=6.0).texture_spike_alpha == 6.0
+    assert CleaningOptions(spike_alpha=6.0, despike=False).texture_spike_alpha is None
+
+
+@given(
+    switches=st.lists(st.booleans(), min_size=5, max_size=5),
+    cut=st.sampled_from([None, True, False]),
+    lo=st.floats(-1.0, 1.0), hi=st.floats(-1.0, 1.0),
+    max_dropout=st.floats(0.0, 1.0),
+    alpha=st.floats(0.1, 20.0) | st.integers(1, 20),
+    dx=st.none() | st.floats(1e-6, 1e-3),
+)
+def test_options_round_trip_through_a_mapping(switches, cut, lo, hi, max_dropout, alpha, dx):
+    assume(lo < hi)
+    values = dict(zip(("sort", "interpolate_dropouts", "despike", "resample", "detrend"), switches),
+                  cut_plates=cut, x_range=[lo, hi], max_dropout=max_dropout, spike_alpha=alpha, dx=dx)
+    opts = CleaningOptions.from_mapping(values)
+    again = CleaningOptions.from_mapping(dataclasses.asdict(opts))
+    assert again == opts and hash(again) == hash(opts)
+    assert opts.x_range == (lo, hi) and type(opts.spike_alpha) is float

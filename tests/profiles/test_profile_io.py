@@ -5,6 +5,7 @@ import sys
 import numpy as np
 import pytest
 
+from helpers import raises
 from rrm_fast.errors import ProfileError, RRMError
 from rrm_fast.profiles import Profile, captif_paths, load_profile, sine_profile
 from rrm_fast.profiles.io import detect_format, read_raw
@@ -40,7 +41,7 @@ def test_text_units_apply_to_both_columns(tmp_path):
     np.testing.assert_array_equal(z, [1, 2, 4])
     x, z, _ = read_raw(p, units="um")
     np.testing.assert_allclose(z, [1e-6, 2e-6, 4e-6])
-    with pytest.raises(ProfileError, match="unknown units 'inch'"):
+    with raises(ProfileError, match="unknown units 'inch'"):
         read_raw(p, units="inch")
 
 
@@ -51,57 +52,57 @@ def test_text_comments_blank_lines_nan_and_empty_fields(tmp_path):
 
 
 def test_empty_file(tmp_path):
-    with pytest.raises(ProfileError, match="empty"):
+    with raises(ProfileError, match="empty"):
         load_profile(write(tmp_path, "e.csv", ""))
-    with pytest.raises(ProfileError, match="no data rows"):
+    with raises(ProfileError, match="no data rows"):
         load_profile(write(tmp_path, "h.csv", "x,z\n"))
 
 
 def test_single_column_names_line(tmp_path):
-    with pytest.raises(ProfileError, match=r"s\.txt, line 2: expected 2 columns \(x, z\), found 1"):
+    with raises(ProfileError, match=r"s\.txt, line 2: expected 2 columns \(x, z\), found 1"):
         load_profile(write(tmp_path, "s.txt", "x\n1\n2\n3\n"))
-    with pytest.raises(ProfileError, match="line 3: expected 2 columns"):
+    with raises(ProfileError, match="line 3: expected 2 columns"):
         load_profile(write(tmp_path, "t.csv", "0,1\n1,2\n2,3,4\n"))
 
 
 def test_text_in_numeric_column_names_line(tmp_path):
-    with pytest.raises(ProfileError, match=r"b\.csv, line 4: column z holds 'abc', not a number"):
+    with raises(ProfileError, match=r"b\.csv, line 4: column z holds 'abc', not a number"):
         load_profile(write(tmp_path, "b.csv", "x,z\n0,1\n1,2\n2,abc\n"))
-    with pytest.raises(ProfileError, match="line 3: column x holds 'oops'"):
+    with raises(ProfileError, match="line 3: column x holds 'oops'"):
         load_profile(write(tmp_path, "c.csv", "0,1\n1,2\noops,3\n"))
 
 
 def test_missing_distance_is_an_error(tmp_path):
-    with pytest.raises(ProfileError, match="line 2: column x is empty or NaN"):
+    with raises(ProfileError, match="line 2: column x is empty or NaN"):
         load_profile(write(tmp_path, "d.csv", "0,1\n,2\n2,3\n"))
 
 
 def test_all_nan_heights(tmp_path):
-    with pytest.raises(ProfileError, match="every height is NaN"):
+    with raises(ProfileError, match="every height is NaN"):
         load_profile(write(tmp_path, "n.csv", "0,nan\n1,nan\n2,nan\n"))
 
 
 def test_single_row(tmp_path):
-    with pytest.raises(ProfileError, match="only 1 data row"):
+    with raises(ProfileError, match="only 1 data row"):
         load_profile(write(tmp_path, "one.csv", "0,1\n"))
 
 
 def test_binary_garbage_is_refused(tmp_path):
     p = tmp_path / "g.txt"
     p.write_bytes(b"\xff\xfe\x00\x81garbage")
-    with pytest.raises(ProfileError, match="not a text file"):
+    with raises(ProfileError, match="not a text file"):
         load_profile(p)
 
 
 def test_missing_file_and_directory(tmp_path):
-    with pytest.raises(ProfileError, match="no such file"):
+    with raises(ProfileError, match="no such file"):
         load_profile(tmp_path / "nope.csv")
-    with pytest.raises(ProfileError, match="directory"):
+    with raises(ProfileError, match="directory"):
         load_profile(tmp_path, fmt="text")
 
 
 def test_unknown_format(tmp_path):
-    with pytest.raises(ProfileError, match="unknown format 'xls'"):
+    with raises(ProfileError, match="unknown format 'xls'"):
         load_profile(write(tmp_path, "a.csv", "0,1\n1,2\n"), fmt="xls")
 
 
@@ -113,7 +114,7 @@ def test_decreasing_x_is_sorted_or_refused(tmp_path):
     steps = {s.name: s for s in prof.report}
     assert steps["sort"].touched == 100  # every point moved (odd middle would stay)
     np.testing.assert_allclose(prof.z, 1e-3 * np.sin(np.arange(100) * 0.1), atol=1e-15)
-    with pytest.raises(ProfileError, match="does not increase at sample 1.*sort=True"):
+    with raises(ProfileError, match="does not increase at sample 1.*sort=True"):
         load_profile(p, sort=False)
 
 
@@ -147,23 +148,23 @@ def test_captif_malformed_row_names_line(tmp_path):
     rows = [f"{i + 1}.000\t{0.037 * i:.3f}\t{np.sin(i):.3f}" for i in range(20)]
     rows[5] = "6.000\t0.185\tdeep"
     p = write(tmp_path, "bad.dat", _captif_text(rows))
-    with pytest.raises(ProfileError, match=r"bad\.dat, line 17: column depth holds 'deep'"):
+    with raises(ProfileError, match=r"bad\.dat, line 17: column depth holds 'deep'"):
         load_profile(p)
     rows[5] = "6.000\t0.185"
     p = write(tmp_path, "short.dat", _captif_text(rows))
-    with pytest.raises(ProfileError, match="line 17: expected 3 columns"):
+    with raises(ProfileError, match="line 17: expected 3 columns"):
         load_profile(p)
 
 
 def test_captif_without_marker_is_refused(tmp_path):
     p = write(tmp_path, "plain.dat", "0\t1\n1\t2\n")
     assert detect_format(p) == "text"
-    with pytest.raises(ProfileError, match=r"no '\*\*\*\*\*DATA\*\*\*\*\*' line"):
+    with raises(ProfileError, match=r"no '\*\*\*\*\*DATA\*\*\*\*\*' line"):
         load_profile(p, fmt="captif")
 
 
 def test_captif_header_only(tmp_path):
-    with pytest.raises(ProfileError, match="no data rows"):
+    with raises(ProfileError, match="no data rows"):
         load_profile(write(tmp_path, "h.dat", _captif_text([])))
 
 
@@ -171,7 +172,7 @@ def test_npy_one_and_two_columns(tmp_path):
     z = np.sin(np.arange(200) * 0.1)  # mm
     p1 = tmp_path / "z.npy"
     np.save(p1, z)
-    with pytest.raises(ProfileError, match="needs its spacing: pass dx="):
+    with raises(ProfileError, match="needs its spacing: pass dx="):
         load_profile(p1)
     prof = load_profile(p1, dx=1e-4, detrend=False, despike=False)
     assert prof.dx == 1e-4 and prof.n == 200
@@ -196,14 +197,14 @@ def test_npy_one_and_two_columns(tmp_path):
 def test_npy_malformed(tmp_path, arr, match):
     p = tmp_path / "bad.npy"
     np.save(p, arr)
-    with pytest.raises(ProfileError, match=match):
+    with raises(ProfileError, match=match):
         load_profile(p, dx=1e-4)
 
 
 def test_npy_corrupt(tmp_path):
     p = tmp_path / "c.npy"
     p.write_bytes(b"not an npy file at all")
-    with pytest.raises(ProfileError, match="not a readable .npy"):
+    with raises(ProfileError, match="not a readable .npy"):
         load_profile(p)
 
 
@@ -225,11 +226,11 @@ def test_netcdf_not_ours(tmp_path):
     xr = pytest.importorskip("xarray")
     p = tmp_path / "other.nc"
     xr.Dataset({"h": ("x", np.zeros(5))}).to_netcdf(p, engine="netcdf4")
-    with pytest.raises(ProfileError, match="not a profile written by Profile.to_netcdf"):
+    with raises(ProfileError, match="not a profile written by Profile.to_netcdf"):
         load_profile(p)
     q = tmp_path / "junk.nc"
     q.write_text("junk")
-    with pytest.raises(ProfileError, match="cannot read as NetCDF"):
+    with raises(ProfileError, match="cannot read as NetCDF"):
         load_profile(q)
 
 
@@ -248,18 +249,18 @@ def test_surfacetopography_missing_gives_clear_error(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "SurfaceTopography", None)
     p = tmp_path / "t.x3p"
     p.write_bytes(b"PK")
-    with pytest.raises(ProfileError, match=r"SurfaceTopography.*not installed.*pip install"):
+    with raises(ProfileError, match=r"SurfaceTopography.*not installed.*pip install"):
         load_profile(p)
 
 
 def test_profile_validation():
-    with pytest.raises(ProfileError, match="NaN or infinite"):
+    with raises(ProfileError, match="NaN or infinite"):
         Profile(z=np.array([0.0, np.nan, 1.0]), dx=1e-4)
-    with pytest.raises(ProfileError, match="positive finite"):
+    with raises(ProfileError, match="positive finite"):
         Profile(z=np.zeros(4), dx=0.0)
-    with pytest.raises(ProfileError, match="1-D"):
+    with raises(ProfileError, match="1-D"):
         Profile(z=np.zeros((2, 2)), dx=1e-4)
-    with pytest.raises(ProfileError, match="at least 2"):
+    with raises(ProfileError, match="at least 2"):
         Profile(z=np.zeros(1), dx=1e-4)
 
 

@@ -5,6 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from helpers import raises
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles import (
     SURROGATES,
@@ -72,14 +73,14 @@ def test_spectral_slope_steepens_the_spectrum():
     ],
 )
 def test_synthetic_errors(kwargs, match):
-    with pytest.raises(ProfileError, match=match):
+    with raises(ProfileError, match=match):
         synthetic_profile(0.2, 5e-5, seed=0, **kwargs)
 
 
 def test_synthetic_needs_a_segment_and_fine_dx():
-    with pytest.raises(ProfileError, match="no whole 100 mm segment"):
+    with raises(ProfileError, match="no whole 100 mm segment"):
         synthetic_profile(0.05, 5e-5, mpd=0.3e-3)
-    with pytest.raises(ProfileError, match="coarser than the 0.5 mm"):
+    with raises(ProfileError, match="coarser than the 0.5 mm"):
         synthetic_profile(0.2, 1e-3, mpd=0.3e-3, band=(4e-3, 40e-3))
 
 
@@ -91,9 +92,9 @@ def test_deterministic_shapes():
     c = chip_profile(0.02, 1e-4, height=1e-3, width=2e-3, pitch=5e-3)
     assert c.z.max() == pytest.approx(1e-3) and c.z.min() == 0
     assert np.mean(c.z > 0) == pytest.approx(0.4, abs=0.02)
-    with pytest.raises(ProfileError, match="at most the pitch"):
+    with raises(ProfileError, match="at most the pitch"):
         chip_profile(0.02, 1e-4, height=1e-3, width=6e-3, pitch=5e-3)
-    with pytest.raises(ProfileError, match="at least 2"):
+    with raises(ProfileError, match="at least 2"):
         sine_profile(1e-4, 1e-4, amplitude=1.0, wavelength=1.0)
 
 
@@ -123,5 +124,5 @@ def test_surrogate_table_and_reproducibility():
     assert surrogate("A", seed=2).sha256 != surrogate("A").sha256
     longer = surrogate("E2", length=0.5, dx=1e-4, seed=3)
     assert texture_measures(longer).mpd == pytest.approx(0.53e-3, rel=1e-9)
-    with pytest.raises(ProfileError, match="no surrogate 'X'; choose one of Tile"):
+    with raises(ProfileError, match="no surrogate 'X'; choose one of Tile"):
         surrogate("X")

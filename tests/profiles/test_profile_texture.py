@@ -6,6 +6,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from scipy import signal
 
+from helpers import raises
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles import (
     Profile,
@@ -111,13 +112,13 @@ def test_resample_bins():
     assert bins[4] == 0 and bins[5] == 1
     zr2, _ = iso_resample(np.arange(10, dtype=float), 0.2, 0.5)  # 2.5 samples per bin
     np.testing.assert_allclose(zr2, [1, 3.5, 6, 8.5])
-    with pytest.raises(ProfileError, match="coarser than the ISO interval.*spacing=1e-3"):
+    with raises(ProfileError, match="coarser than the ISO interval.*spacing=1e-3"):
         iso_resample(z, 1e-3, 0.5e-3)
 
 
 def test_one_mm_profile_needs_one_mm_spacing():
     p = sine_profile(0.3, 1e-3, amplitude=1e-4, wavelength=20e-3)
-    with pytest.raises(ProfileError, match="spacing=1e-3"):
+    with raises(ProfileError, match="spacing=1e-3"):
         texture_measures(p)
     assert texture_measures(p, spacing=1e-3).n_segments == 3
 
@@ -165,7 +166,7 @@ def test_as_dict_and_type():
                 "rms_slope", "dropout_fraction", "msd", "band_levels"):
         assert key in d
     assert isinstance(d["msd"], list)
-    with pytest.raises(ProfileError, match="needs a Profile"):
+    with raises(ProfileError, match="needs a Profile"):
         texture_measures(np.zeros(10))
 
 

@@ -1,4 +1,4 @@
-"""The command line: python -m rrm_fast.texture."""
+"""The texture command line: python -m rrm_fast.profiles (and its alias rrm_fast.texture)."""
 
 import json
 import os
@@ -9,19 +9,34 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rrm_fast.profiles import captif_paths, surrogate
-from rrm_fast.texture import build_parser, main
+import rrm_fast.texture
+from helpers import assert_in
+from rrm_fast.profiles import CleaningOptions, captif_paths, surrogate
+from rrm_fast.profiles.__main__ import build_parser, cleaning_options, main
 
 ROOT = Path(__file__).resolve().parents[2]
+COMMANDS = ("rrm_fast.profiles", "rrm_fast.texture")
 
 
-def run_cli(*args):
+def run_cli(*args, module="rrm_fast.profiles"):
     env = dict(os.environ)
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
     return subprocess.run(
-        [sys.executable, "-m", "rrm_fast.texture", *map(str, args)],
+        [sys.executable, "-m", module, *map(str, args)],
         capture_output=True, text=True, env=env, cwd=ROOT, timeout=120,
     )
+
+
+def test_both_commands_measure_a_captif_file_alike():
+    station_0 = ROOT / "rrm_fast" / "data" / "captif" / "station_0.dat"
+    runs = [run_cli(station_0, "--json", "--spike-alpha", "6", module=m) for m in COMMANDS]
+    for res in runs:
+        assert res.returncode == 0 and res.stderr == ""
+    assert runs[0].stdout == runs[1].stdout
+    (record,) = json.loads(runs[0].stdout)
+    assert record["mpd_mm"] == pytest.approx(3.2778, rel=0.01) and record["n_segments"] == 18
+    # The alias holds no logic of its own.
+    assert rrm_fast.texture.main is main and rrm_fast.texture.build_parser is build_parser
 
 
 def test_json_output_parses_and_failing_file_gives_error_object(tmp_path):
@@ -39,8 +54,8 @@ def test_json_output_parses_and_failing_file_gives_error_object(tmp_path):
     assert good["mpd_mm"] == pytest.approx(3.2778, rel=0.01)
     assert good["etd_mm"] == pytest.approx(0.2 + 0.8 * good["mpd_mm"])
     assert good["n_segments"] == 18
-    assert "line 3" in out[1]["error"] and "oops" in out[1]["error"]
-    assert "no such file" in out[2]["error"]
+    assert_in(out[1]["error"], "line 3", "oops")
+    assert_in(out[2]["error"], "no such file")
 
 
 def test_table_output_and_error_line(tmp_path, capsys):
@@ -51,8 +66,9 @@ def test_table_output_and_error_line(tmp_path, capsys):
     code = main([str(sur), str(empty)])
     out, err = capsys.readouterr()
     assert code == 1
-    assert "MPD mm" in out and "E1.nc" in out and "0.2700" in out
-    assert err.count("\n") == 1 and err.startswith("error:") and "empty" in err
+    assert_in(out, "MPD mm", "E1.nc", "0.2700")
+    assert err.count("\n") == 1 and err.startswith("error:")
+    assert_in(err, "empty")
 
 
 def test_success_exit_zero_and_options(tmp_path, capsys):
@@ -66,8 +82,27 @@ def test_success_exit_zero_and_options(tmp_path, capsys):
     assert out[0]["n_segments"] == 1 and out[0]["mpd_mm"] == pytest.approx(0.3, rel=0.02)
 
 
-def test_help_documents_every_option():
-    res = run_cli("--help")
+def test_flags_are_the_cleaning_options_in_mm():
+    parser = build_parser()
+    assert cleaning_options(parser.parse_args(["f"])) == CleaningOptions()
+    dests = {a.dest for a in parser._actions}
+    assert set(CleaningOptions.fields()) <= dests
+    args = parser.parse_args(["f", "--dx", "0.1", "--x-range", "10", "190", "--plate-threshold", "25",
+                              "--no-despike", "--no-cut-plates", "--spike-alpha", "6"])
+    assert cleaning_options(args) == CleaningOptions(
+        dx=0.1 * 1e-3, x_range=(10 * 1e-3, 190 * 1e-3), plate_threshold=25 * 1e-3, despike=False,
+        cut_plates=False, spike_alpha=6.0)
+
+
+def test_bad_option_value_is_an_error_per_file(capsys):
+    code = main([str(captif_paths()["station_0"]), "--max-dropout", "1.5"])
+    assert code == 1
+    assert_in(capsys.readouterr().err, "cleaning option max_dropout = 1.5 must be a fraction in [0, 1]")
+
+
+@pytest.mark.parametrize("module", COMMANDS)
+def test_help_documents_every_option(module):
+    res = run_cli("--help", module=module)
     assert res.returncode == 0
     parser = build_parser()
     for action in parser._actions:
@@ -76,6 +111,7 @@ def test_help_documents_every_option():
         assert action.help, action.dest
 
 
-def test_usage_error_is_one_line_no_traceback():
-    res = run_cli("--spacing", "0.7", "x.csv")
+@pytest.mark.parametrize("module", COMMANDS)
+def test_usage_error_is_one_line_no_traceback(module):
+    res = run_cli("--spacing", "0.7", "x.csv", module=module)
     assert res.returncode == 2 and "Traceback" not in res.stderr
