@@ -153,7 +153,8 @@ def _tangential_sums(force, phi, first, sums):
 
 @njit(nogil=True, cache=True, fastmath=FAST)
 def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
-          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t):
+          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
+          stored_t, slope_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
 
     Parameters
@@ -174,6 +175,11 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
         Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
         in-contact / rubber slots, locked element count ([mu, n]).
+    damped_t, released_t, stored_t, slope_t : energy audit per step n (MODEL.md "Energy
+        audit"), each a sum over the window: sum (w - w_prev)^2 over rubber elements
+        [m2]; sum w^2 of the states that leave the rubber (the element leaving the
+        window in ``rolling``, states reset over a void) [m2]; sum w^2 after the step
+        [m2]; sum F_k s_k / W, Crr_n without friction [1].
     """
     n_slots = 2 * half_slots + 1
     n_mu = crr_t.shape[0]
@@ -183,9 +189,12 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     # The road as the rubber meets it: -inf on void samples, so a_k = +inf there.
     road = np.empty(z.shape[0])
     rubber_below = np.zeros(z.shape[0] + 1, dtype=np.int64)
+    slope = np.zeros(z.shape[0])  # s_j of Eq. 2, for the friction-free part of Eq. 4
     for j in range(z.shape[0]):
         road[j] = z[j] - void[j]
         rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
+        if 0 < j < z.shape[0] - 1:
+            slope[j] = (z[j + 1] - z[j - 1]) / (2.0 * dx)
     with_moment = False
     for i in range(n_slots):
         with_moment |= h_slope[i] != 0.0
@@ -223,8 +232,13 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
         # F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A; Eq. 4 for
         # the first mu and the moment in the same pass.
         phi0 = phi[0, o:o + n_slots]
+        sn = slope[first:last]
         total = 0.0
         acc = 0.0
+        acc_s = 0.0
+        damped = 0.0
+        released = 0.0
+        stored = 0.0
         in_contact = 0
         for i in range(n_slots):
             ai = a[i]
@@ -234,14 +248,28 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
             force[i] = f
             total += f
             acc += f * phi0[i]
-            # a void element (a = +inf) has its state reset
-            wn[i] = beta * wn[i] + u if ai < math.inf else 0.0
+            acc_s += f * sn[i]
+            # a void element (a = +inf) has its state reset: it leaves the rubber
+            w_old = wn[i]
+            rubber = ai < math.inf
+            w_new = beta * w_old + u if rubber else 0.0
+            dw = w_new - w_old
+            damped += dw * dw if rubber else 0.0
+            released += 0.0 if rubber else w_old * w_old
+            stored += w_new * w_new
+            wn[i] = w_new
+        if rolling:  # the element on sample `first` leaves the window with its state
+            released += wn[0] * wn[0]
         moment = 0.0
         if with_moment:
             for i in range(n_slots):
                 moment += force[i] * h_slope[i]
         delta_t[n] = d
         load_t[n] = total
+        damped_t[n] = damped
+        released_t[n] = released
+        stored_t[n] = stored
+        slope_t[n] = acc_s / load
         moment_t[n] = moment / load
         contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
@@ -277,7 +305,8 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
     """Allocate the per-step outputs for ``n_steps`` steps and run the compiled time loop.
 
     Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
-    ``moment``, ``contact`` (N_s,), ``locked`` (n_mu, N_s): one contiguous row per mu.
+    ``moment``, ``contact``, the audit sums ``damped``, ``released``, ``stored``,
+    ``slope`` (N_s,), ``locked`` (n_mu, N_s): one contiguous row per mu.
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
@@ -290,9 +319,14 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
         "moment": np.empty(n_steps),
         "contact": np.empty(n_steps),
         "locked": np.empty((n_mu, n_steps), dtype=np.int64),
+        "damped": np.empty(n_steps),
+        "released": np.empty(n_steps),
+        "stored": np.empty(n_steps),
+        "slope": np.empty(n_steps),
     }
     _roll(z, np.ascontiguousarray(h), np.ascontiguousarray(h_slope),
           np.ascontiguousarray(void), mu, float(dx), bool(rolling), float(beta), float(area),
           float(load), int(half_slots), float(delta_start), int(chunk),
-          out["crr"], out["delta"], out["load"], out["moment"], out["contact"], out["locked"])
+          out["crr"], out["delta"], out["load"], out["moment"], out["contact"], out["locked"],
+          out["damped"], out["released"], out["stored"], out["slope"])
     return out

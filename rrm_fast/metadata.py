@@ -13,6 +13,10 @@ from .params import PARAMETERS
 VARIABLES: dict[str, tuple[str, str]] = {
     "crr": ("1", "rolling resistance coefficient, mean of Crr_n over the averaging steps (Eq. 4)"),
     "crr_std": ("1", "population standard deviation of Crr_n over the averaging steps"),
+    "crr_sem": ("1", "standard error of the mean Crr, batch means over blocks of sem_block steps"),
+    "crr_dissipation": ("1", "dissipated energy per distance rolled / W (energy audit of Eq. 4)"),
+    "dissipation_t": ("J", "energy dissipated in each step (dampers and released states)"),
+    "energy_t": ("J", "elastic energy stored in the window after each step"),
     "locked_steps": ("1", "wedge-locked element-steps in the averaging range (1 - mu s <= 0)"),
     "status": ("1", "cell status"),
     "crr_moment": ("1", "rolling resistance of the asymmetric pressure about the axle, sum F h'(xi) / W"),
@@ -25,6 +29,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "half_slots": ("1", "half window k_a: slots k = -k_a..k_a"),
     "n_avg": ("1", "number of averaging steps"),
     "n_warm": ("1", "number of warm-up steps discarded"),
+    "sem_block": ("1", "block length of the batch means behind crr_sem [steps]"),
     "profile": ("", "road profile name"),
     "profile_set": ("", "set of road profiles the profile belongs to"),
     "mpd": ("m", "mean profile depth (ISO 13473-1)"),

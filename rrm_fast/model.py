@@ -44,6 +44,9 @@ class Result:
     n_avg: int
     delta0: float
     dx: float
+    crr_dissipation: np.ndarray
+    crr_sem: np.ndarray
+    sem_block: int
     steps: dict | None = field(default=None, repr=False)
 
 
@@ -276,15 +279,59 @@ def _grooves(dx, groove_pitch, groove_width, n_slots):
     return p, g
 
 
+def energy_steps(setup: Setup, steps: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Energy dissipated in each step and elastic energy stored after it [J].
+
+    MODEL.md "Energy audit": the dampers dissipate l dx C (w - w_prev)^2 / dt per rubber
+    element and step; a state that leaves the rubber (the element leaving the window in
+    ``rolling``, a state reset over a void) takes l dx K C / (2 C + K dt) w^2 with it, the
+    damper's share of its free relaxation. The stored energy is l dx K w^2 / 2 summed
+    over the window.
+    """
+    p = setup.params
+    dt = setup.dx / p["speed"]
+    patch = p["width"] * setup.dx
+    damper = patch * p["C"] / dt
+    released = patch * p["K"] * p["C"] / (2.0 * p["C"] + p["K"] * dt)
+    dissipated = damper * steps["damped"] + released * steps["released"]
+    return dissipated, 0.5 * patch * p["K"] * steps["stored"]
+
+
+def batch_sem(series: np.ndarray, block: int) -> np.ndarray:
+    """Standard error of the mean of each row by batch means over blocks of ``block`` steps.
+
+    MODEL.md "Energy audit": consecutive blocks from the first averaging step, the
+    incomplete last block dropped; NaN with fewer than two blocks.
+    """
+    n_blocks = series.shape[-1] // block
+    if n_blocks < 2:
+        return np.full(series.shape[:-1], np.nan)
+    means = series[..., :n_blocks * block].reshape(*series.shape[:-1], n_blocks, block)
+    means = means.mean(axis=-1)
+    return means.std(axis=-1, ddof=1) / math.sqrt(n_blocks)
+
+
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     """MODEL.md "Averaging": drop n_warm steps, average the rest, flag wedge locks."""
     n0 = setup.n_warm
     crr_t = steps["crr"][:, n0:]  # (mu, step): the reductions run along contiguous rows
     locked = steps["locked"][:, n0:].sum(axis=1)
     wedge = locked > 0
+    dissipated, stored = energy_steps(setup, steps)
+    damping = float(dissipated[n0:].mean()) / (setup.load * setup.dx)
+    block = n0  # one window plus five relaxation lengths, as the warm-up
     with np.errstate(invalid="ignore"):
         crr = np.where(wedge, np.nan, crr_t.mean(axis=1))
         crr_std = np.where(wedge, np.nan, crr_t.std(axis=1))
+        # friction work per step = (Crr_n W - sum F s) dx: Eq. 2 is s F plus the friction
+        friction = crr - float(steps["slope"][n0:].mean())
+        crr_sem = np.where(wedge, np.nan, batch_sem(crr_t, block))
+    if crr_t.shape[1] // block < 2:
+        warnings.warn(
+            f"crr_sem is undefined: the {crr_t.shape[1]} averaging steps hold fewer than "
+            f"two blocks of {block} steps (one window plus five relaxation lengths). Use a "
+            f"profile at least {(2 * block - crr_t.shape[1]) * setup.dx:.3g} m longer for "
+            "an error bar.", RRMWarning, stacklevel=4)
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
     return Result(
         mu_loc=setup.mu, crr=crr, crr_std=crr_std, locked_steps=locked.astype(np.int64),
@@ -292,7 +339,8 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
         contact_fraction=float(steps["contact"][n0:].mean()),
         delta_mean=float(steps["delta"][n0:].mean()), half_slots=setup.window.half_slots,
         n_warm=n0, n_avg=int(crr_t.shape[1]), delta0=setup.window.delta0, dx=setup.dx,
-        steps=steps if keep_steps else None,
+        crr_dissipation=damping + friction, crr_sem=crr_sem, sem_block=block,
+        steps=dict(steps, dissipated=dissipated, stored_energy=stored) if keep_steps else None,
     )
 
 
@@ -331,6 +379,8 @@ def to_dataset(result: Result, params: dict | None = None):
         {
             "crr": (mu, result.crr),
             "crr_std": (mu, result.crr_std),
+            "crr_sem": (mu, result.crr_sem),
+            "crr_dissipation": (mu, result.crr_dissipation),
             "locked_steps": (mu, result.locked_steps),
             "status": (mu, result.status),
             "crr_moment": ((), result.crr_moment),
@@ -339,7 +389,8 @@ def to_dataset(result: Result, params: dict | None = None):
         },
         coords={"mu_loc": result.mu_loc},
         attrs={"half_slots": result.half_slots, "n_warm": result.n_warm,
-               "n_avg": result.n_avg, "delta0": result.delta0},
+               "n_avg": result.n_avg, "delta0": result.delta0,
+               "sem_block": result.sem_block},
     )
     if result.steps is not None:
         s = result.steps
@@ -349,6 +400,8 @@ def to_dataset(result: Result, params: dict | None = None):
             crr_t=(("step", "mu_loc"), s["crr"].T),
             delta_t=(("step",), s["delta"]),
             load_t=(("step",), s["load"]),
+            dissipation_t=(("step",), s["dissipated"]),
+            energy_t=(("step",), s["stored_energy"]),
         ).assign_coords(step=np.arange(n_steps), x=("step", x))
     if params:
         for key, value in params.items():

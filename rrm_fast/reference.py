@@ -54,6 +54,10 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
         "moment": np.empty(n_steps),
         "contact": np.empty(n_steps),
         "locked": np.empty((mu.size, n_steps), dtype=np.int64),
+        "damped": np.empty(n_steps),
+        "released": np.empty(n_steps),
+        "stored": np.empty(n_steps),
+        "slope": np.empty(n_steps),
     }
     for n in range(n_steps):
         centre = k_a + 1 + n
@@ -71,6 +75,12 @@ def roll_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width, load,
         else:
             w_slot = w_new
         s = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+        # MODEL.md "Energy audit": the sums over the window the dissipation is built from
+        out["damped"][n] = np.sum(np.where(rub, w_new - w_prev, 0.0) ** 2)
+        leaving = w_new[0] ** 2 if rolling else 0.0  # sample j = c_n - k_a leaves
+        out["released"][n] = np.sum(np.where(rub, 0.0, w_prev) ** 2) + leaving
+        out["stored"][n] = np.sum(w_new ** 2)
+        out["slope"][n] = np.sum(force * s) / load
         den = 1.0 - mu[None, :] * s[:, None]
         tangential = force[:, None] * (s[:, None] + mu[None, :]) / den
         locked = (force[:, None] > 0.0) & (den <= 0.0)

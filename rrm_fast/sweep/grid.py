@@ -35,7 +35,7 @@ THROUGHPUT = 5e8
 # Scalar results over cells (without mu_loc) and over (cell, mu_loc).
 CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
 CELL_INTS = ("half_slots", "n_avg")
-MU_FLOATS = ("crr", "crr_std")
+MU_FLOATS = ("crr", "crr_std", "crr_sem", "crr_dissipation")
 
 
 class CellError(typing.NamedTuple):
@@ -315,7 +315,8 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     Returns
     -------
     dict of numpy.ndarray
-        ``cells``; ``crr``, ``crr_std``, ``locked_steps``, ``status`` over (cell, mu_loc);
+        ``cells``; ``crr``, ``crr_std``, ``crr_sem``, ``crr_dissipation``, ``locked_steps``,
+        ``status`` over (cell, mu_loc);
         ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``,
         ``error`` (``"Class: message"``, empty when the cell ran) and ``error_type`` (the
         class name) over cells; ``warning`` (text of the

@@ -1,0 +1,171 @@
+"""MODEL.md "Energy audit and error bars": crr_dissipation, the energy time series, crr_sem."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import rrm_fast
+from rrm_fast.errors import RRMError
+from rrm_fast.model import batch_sem, compute, energy_steps, prepare, run
+
+from model_cases import DX
+from test_properties import kelvin_voigt_cylinder
+
+AUDIT = ("damped", "released", "stored", "slope")
+
+
+def smooth_road(rng, n, dx, rms, corr=1e-3):
+    """Gaussian road with a Gaussian correlation of length ``corr`` [m] (one spectrum)."""
+    half = int(3 * corr / dx)
+    kernel = np.exp(-0.5 * (np.arange(-half, half + 1) * dx / (corr / 2)) ** 2)
+    z = np.convolve(rng.normal(size=n + 2 * half), kernel, mode="valid")
+    return z * rms / math.sqrt(np.sum(kernel ** 2))
+
+
+@pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2**32 - 1), kinematics=st.sampled_from(["patch", "rolling"]),
+       geometry=st.sampled_from(["deformed", "circle"]), grooves=st.booleans(),
+       damping=st.sampled_from([0.0, 0.5, 3.0]))
+def test_energy_terms_match_the_numpy_version(seed, kinematics, geometry, grooves, damping):
+    rng = np.random.default_rng(seed)
+    dx = float(rng.uniform(1e-4, 3e-4))
+    K, speed = float(10 ** rng.uniform(7.5, 9)), float(rng.uniform(1, 30))
+    half = int(rng.integers(4, 25))
+    params = dict(radius=float(rng.uniform(0.05, 0.3)), width=0.1, speed=speed, K=K,
+                  C=damping * K * dx / speed * float(rng.uniform(1, 5)),
+                  load=float(rng.uniform(10, 2000)), contact_length=2 * half * dx,
+                  mu_loc=[0.0, float(rng.uniform(0, 0.05))], kinematics=kinematics,
+                  geometry=geometry)
+    if grooves:
+        params.update(groove_pitch=dx * int(rng.integers(5, 15)), groove_width=dx)
+    n = 8 * (2 * half + 1) + int(5 * params["C"] * speed / (K * dx)) + 50
+    z = smooth_road(rng, n, dx, float(10 ** rng.uniform(-5, -3.5)), corr=5 * dx)
+    try:
+        fast = compute(z, dx, timeseries=True, **params)
+    except RRMError:
+        assume(False)
+    slow = compute(z, dx, timeseries=True, engine="numpy", **params)
+    for key in AUDIT:
+        scale = np.abs(slow.steps[key]).max()
+        np.testing.assert_allclose(fast.steps[key], slow.steps[key], rtol=1e-9,
+                                   atol=1e-9 * scale + 1e-300, err_msg=key)
+    np.testing.assert_allclose(fast.crr_dissipation, slow.crr_dissipation, rtol=1e-9,
+                               atol=1e-12)
+    np.testing.assert_allclose(fast.crr_sem, slow.crr_sem, rtol=1e-7, atol=1e-12)
+
+
+def test_energy_terms_by_hand(ws):
+    """The four sums of one step, written out for a flat road after the first step."""
+    setup = prepare(np.zeros(2000), DX, **dict(ws, mu_loc=0.0, kinematics="rolling"))
+    steps = run(setup, keep_steps=True).steps
+    k = setup.window
+    w_first = steps["delta"][0] - k.h  # every slot meets its sample at step 0, w_prev = 0
+    assert steps["damped"][0] == pytest.approx(np.sum(w_first ** 2), rel=1e-12)
+    assert steps["stored"][0] == pytest.approx(np.sum(w_first ** 2), rel=1e-12)
+    # the element leaving after step 0 is the one on sample c_0 - k_a = 1
+    assert steps["released"][0] == pytest.approx(w_first[0] ** 2, rel=1e-12)
+    assert steps["slope"][0] == 0.0
+    dissipated, stored = energy_steps(setup, steps)
+    p = setup.params
+    dt = DX / p["speed"]
+    e = p["width"] * DX
+    want = e * p["C"] / dt * steps["damped"][0] + \
+        e * p["K"] * p["C"] / (2 * p["C"] + p["K"] * dt) * steps["released"][0]
+    assert dissipated[0] == pytest.approx(want, rel=1e-12)
+    assert stored[0] == pytest.approx(0.5 * e * p["K"] * steps["stored"][0], rel=1e-12)
+
+
+@pytest.mark.parametrize("zeta0", [0.1, 0.3, 1.0, 3.0])
+def test_flat_rolling_circle_dissipation_is_the_moment(zeta0):
+    """Energy conservation: what the asymmetric pressure works, the dampers dissipate."""
+    R, width, W, K, V = 0.3, 0.06, 130.67, 3e8, 4.31
+    a0 = (3 * R * (W / width) / (2 * K)) ** (1 / 3)
+    dx = a0 / 120
+    C = K * zeta0 * a0 / V
+    kw = dict(radius=R, width=width, load=W, speed=V, K=K, C=C, mu_loc=[0.0, 1e-3],
+              kinematics="rolling", geometry="circle")
+    k_a = compute(np.zeros(4000), dx, **dict(kw, C=0.0)).half_slots
+    n = 4 * (2 * k_a + 1) + math.ceil(5 * C * V / (K * dx)) + 10
+    r = compute(np.zeros(n), dx, **kw)
+    assert r.half_slots >= 100
+    assert r.crr_dissipation[0] == pytest.approx(r.crr_moment, rel=0.01)
+    want = kelvin_voigt_cylinder(R, W / width, K, C, V)
+    assert r.crr_dissipation[0] == pytest.approx(want, rel=0.015)
+    # friction adds mu on a flat road (all normal force, sliding dx per step)
+    assert r.crr_dissipation[1] - r.crr_dissipation[0] == pytest.approx(1e-3, rel=1e-9)
+
+
+@pytest.mark.parametrize("kinematics", ["patch", "rolling"])
+@pytest.mark.parametrize("geometry", ["deformed", "circle"])
+def test_no_damping_no_friction_dissipates_nothing(ws, kinematics, geometry):
+    z = smooth_road(np.random.default_rng(3), 3000, DX, 1e-4)
+    r = compute(z, DX, timeseries=True, **dict(ws, C=0.0, mu_loc=[0.0, 1e-3],
+                                               kinematics=kinematics, geometry=geometry))
+    assert r.crr_dissipation[0] == 0.0
+    assert np.all(r.steps["dissipated"] == 0.0)
+    assert r.crr_dissipation[1] > 0.0  # friction alone
+
+
+def test_patch_on_a_flat_road_dissipates_mu(ws):
+    r = compute(np.zeros(3000), DX, **dict(ws, mu_loc=[0.0, 1e-2]))
+    np.testing.assert_allclose(r.crr_dissipation, [0.0, 1e-2], atol=1e-15)
+
+
+def test_dissipation_is_independent_of_offset_and_positive_with_damping(ws):
+    z = smooth_road(np.random.default_rng(5), 4000, DX, 1e-4)
+    a = compute(z, DX, **dict(ws, mu_loc=[0.0]))
+    b = compute(z + 0.3, DX, **dict(ws, mu_loc=[0.0]))
+    assert a.crr_dissipation[0] == pytest.approx(b.crr_dissipation[0], rel=1e-6)
+    assert a.crr_dissipation[0] > 0.0
+
+
+def test_timeseries_carry_the_energies(ws, sine):
+    ds = rrm_fast.simulate(sine, DX, timeseries=True, **dict(ws, mu_loc=[0.0]))
+    assert ds.energy_t.attrs["units"] == "J" and ds.dissipation_t.attrs["units"] == "J"
+    assert (ds.energy_t > 0).all() and (ds.dissipation_t >= 0).all()
+    n0 = ds.attrs["n_warm"]
+    mean = float(ds.dissipation_t[n0:].mean()) / (ws["load"] * DX)
+    friction = float(ds.crr[0]) - float(ds.crr[0])  # mu = 0
+    assert float(ds.crr_dissipation[0]) == pytest.approx(mean + friction, rel=1e-12)
+
+
+def test_batch_sem_by_hand():
+    x = np.array([[1.0, 3.0, 2.0, 2.0, 5.0, 7.0, 100.0]])
+    # blocks of 2: means 2, 2, 6 (the seventh step dropped)
+    assert batch_sem(x, 2)[0] == pytest.approx(np.std([2, 2, 6], ddof=1) / math.sqrt(3))
+    assert np.isnan(batch_sem(x, 4)[0])
+
+
+def test_too_short_for_an_error_bar_warns(ws, sine):
+    with pytest.warns(rrm_fast.RRMWarning, match="crr_sem is undefined"):
+        r = compute(sine[:900], DX, **dict(ws, mu_loc=0.0))
+    assert np.isnan(r.crr_sem[0]) and np.isfinite(r.crr[0])
+
+
+def test_crr_sem_is_calibrated_on_patch(ws):
+    """The spread of mean Crr over 20 roads of one spectrum is what crr_sem says."""
+    rng = np.random.default_rng(2026)
+    means, sems = [], []
+    for _ in range(20):
+        z = smooth_road(rng, 8000, DX, 2e-4)
+        r = compute(z, DX, **dict(ws, mu_loc=1e-3))
+        means.append(r.crr[0])
+        sems.append(r.crr_sem[0])
+    ratio = np.std(means, ddof=1) / math.sqrt(np.mean(np.square(sems)))
+    assert 1 / 1.5 < ratio < 1.5, ratio
+
+
+def test_crr_sem_is_an_upper_bound_on_rolling(ws):
+    """MODEL.md: rolling's Crr_n is anti-correlated, so batch means overstate its error."""
+    rng = np.random.default_rng(7)
+    means, sems = [], []
+    for _ in range(20):
+        z = smooth_road(rng, 8000, DX, 2e-4)
+        r = compute(z, DX, **dict(ws, mu_loc=1e-3, kinematics="rolling"))
+        means.append(r.crr[0])
+        sems.append(r.crr_sem[0])
+    assert np.std(means, ddof=1) < math.sqrt(np.mean(np.square(sems)))
