@@ -43,6 +43,9 @@ _CAPTIF_MARKER = "*****DATA*****"
 _TEXT_SUFFIXES = {".txt", ".csv", ".tsv", ".xyz", ".asc", ".prn", ".dat"}
 _NETCDF_SUFFIXES = {".nc", ".nc4", ".netcdf", ".cdf"}
 _FORMATS = ("text", "captif", "npy", "netcdf", "surfacetopography")
+# The reader's own keyword arguments of load_profile (the sweep's profile entries take them
+# beside the cleaning options).
+READER_OPTIONS = ("fmt", "units")
 
 
 def captif_paths() -> dict:

@@ -27,6 +27,7 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 from rrm_fast.errors import ConfigError
 from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, pint_unit
 from rrm_fast.profiles.clean import CleaningOptions
+from rrm_fast.profiles.io import READER_OPTIONS
 
 __all__ = ["PARAMETERS", "Parameter", "SweepConfig", "load_config", "to_si"]
 
@@ -141,7 +142,7 @@ TreadSection = _section("tread")
 # Keys of a profile entry that are passed to rrm_fast.profiles.load_profile: the reader's
 # and every cleaning option (dx, shared with surrogates, is a field of its own).
 CLEANING_OPTIONS = tuple(k for k in CleaningOptions.fields() if k != "dx")
-CLEANING_KEYS = ("fmt", "units") + CLEANING_OPTIONS
+CLEANING_KEYS = READER_OPTIONS + CLEANING_OPTIONS
 
 
 class _ProfileEntry(_Strict):
@@ -160,8 +161,6 @@ class _ProfileEntry(_Strict):
     length: float | None = Field(default=None, gt=0)
     dx: float | None = Field(default=None, gt=0)
     seed: int | None = None
-    fmt: str | None = None
-    units: str | None = None
 
     @field_validator("length", "dx", mode="before")
     @classmethod
@@ -224,7 +223,7 @@ def _profile_entry():
     from pydantic import create_model
 
     return create_model("ProfileEntry", __base__=_ProfileEntry,
-                        **{k: (Any, None) for k in CLEANING_OPTIONS})
+                        **{k: (Any, None) for k in CLEANING_KEYS})
 
 
 ProfileEntry = _profile_entry()
