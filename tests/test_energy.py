@@ -11,6 +11,7 @@ import rrm_fast
 from rrm_fast.errors import RRMError
 from rrm_fast.model import batch_sem, compute, energy_steps, prepare, run
 
+from helpers import warns
 from model_cases import DX
 from test_properties import kelvin_voigt_cylinder
 
@@ -141,7 +142,7 @@ def test_batch_sem_by_hand():
 
 
 def test_too_short_for_an_error_bar_warns(ws, sine):
-    with pytest.warns(rrm_fast.RRMWarning, match="crr_sem is undefined"):
+    with warns(rrm_fast.RRMWarning, "crr_sem is undefined"):
         r = compute(sine[:900], DX, **dict(ws, mu_loc=0.0))
     assert np.isnan(r.crr_sem[0]) and np.isfinite(r.crr[0])
 

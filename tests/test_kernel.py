@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
+from rrm_fast import RRMError
 from rrm_fast.kernel import _friction_factors, _solve_load
 from rrm_fast.reference import solve_load_sorted
 from rrm_fast.model import compute
@@ -77,7 +78,8 @@ def test_factor_table_blocks_do_not_change_results(sine, ws, chunk):
     s = prepare(z, 5e-5, **dict(ws, mu_loc=(0.0, 1e-3, 0.3, 0.5, 0.01), geometry="circle",
                                 contact_length=12e-3, groove_pitch=3e-3, groove_width=0.5e-3))
     w = s.window
-    args = (s.z, w.h, w.h_slope, s.void, s.mu, s.dx, s.rolling, s.beta, s.area, s.load, 0.0)
+    args = (s.z, w.h, w.h_slope, s.void, s.mu, s.dx, s.rolling, s.beta, s.area, s.load, 0.0,
+            s.n_steps)
     ref, got = run_kernel(*args, chunk=CHUNK), run_kernel(*args, chunk=chunk)
     assert ref["locked"].sum() > 0
     for key in ref:
@@ -135,8 +137,8 @@ def test_kernel_matches_numpy_version(seed, kinematics, geometry, grooves, dampi
     z = random_profile(rng, n, dx, roughness)
     try:
         fast = compute(z, dx, timeseries=True, **params)
-    except ValueError as exc:  # a random draw may be invalid (too short, too coarse)
-        pytest.skip(str(exc))
+    except RRMError:  # a random draw may be invalid (too short, too coarse): draw again
+        assume(False)
     slow = compute(z, dx, timeseries=True, engine="numpy", **params)
     for key in ("crr", "delta", "load", "moment", "contact"):
         np.testing.assert_allclose(fast.steps[key], slow.steps[key], rtol=1e-9,

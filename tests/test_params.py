@@ -12,7 +12,7 @@ from rrm_fast.model import check_parameters, prepare
 from rrm_fast.params import PARAMETERS, REQUIRED, check, pint_unit
 from rrm_fast.sweep import config as sweep_config
 
-from helpers import squash
+from helpers import raises, squash
 from model_cases import DX
 
 UREG = pint.UnitRegistry()
@@ -68,7 +68,7 @@ def test_bounds_are_the_registry_everywhere(name, ws, sine):
     for bad in _bad_values(p):
         with pytest.raises(ParameterError) as direct:
             check(name, bad)
-        assert f"[{p.unit}]" in str(direct.value)
+        assert f"[{p.unit}]" in squash(direct.value)
         with pytest.raises(ParameterError) as model:
             prepare(sine, DX, **dict(full, **{name: bad}))
         assert squash(str(model.value)) == squash(str(direct.value))
@@ -86,9 +86,9 @@ def test_choices_are_the_registry_everywhere(name):
     for value in p.choices:
         assert check(name, value) == value
         assert sweep_config.to_si(name, value) == value
-    with pytest.raises(ParameterError, match="is not one of"):
+    with raises(ParameterError, "is not one of"):
         check(name, "nonsense")
-    with pytest.raises(ValueError, match="is not one of"):
+    with raises(ValueError, "is not one of"):
         sweep_config.to_si(name, "nonsense")
 
 
@@ -96,9 +96,9 @@ def test_check_parameters_fills_defaults_and_names_missing_ones(ws):
     out = check_parameters(dict(ws, mu_loc=[0.0, 1e-3]))
     assert out["kinematics"] == "patch" and out["groove_width"] == 0.0
     assert np.array_equal(out["mu_loc"], [0.0, 1e-3])
-    with pytest.raises(ParameterError, match="K is missing"):
+    with raises(ParameterError, "K is missing"):
         check_parameters({k: v for k, v in dict(ws, mu_loc=0.0).items() if k != "K"})
-    with pytest.raises(ParameterError, match="unknown parameter"):
+    with raises(ParameterError, "unknown parameter"):
         check_parameters(dict(ws, mu_loc=0.0, Kay=1.0))
 
 

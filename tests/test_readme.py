@@ -20,6 +20,9 @@ def test_first_two_commands_install_and_run():
     assert 'pip install -e ".[test]"' in second and "pytest" in second
     ci = (Path(__file__).resolve().parent.parent / ".ci" / "run").read_text()
     assert second in ci  # CI runs the README's test command
+    assert second == 'python -m pip install -e ".[test]" && python -m pytest -q'
+    # ... and then the tests marked slow, which that command leaves out
+    assert "\npython -m pytest -q -m slow" in ci.split(second, 1)[1]
 
 
 def test_worked_example_prints_what_the_readme_shows():

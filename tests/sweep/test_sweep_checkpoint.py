@@ -17,6 +17,7 @@ import rrm_fast.sweep as sweep
 from rrm_fast.errors import ConfigError
 
 from conftest import run_cli
+from helpers import assert_in, assert_search, raises
 
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
           "delta_mean", "half_slots", "n_avg", "error", "z")
@@ -42,6 +43,67 @@ def shard_cells(parts):
     return n
 
 
+# The script of a sweep that kills itself (SIGKILL, what kill -9 sends) right after its
+# AFTER-th shard is saved, leaving the temporary file of a shard it was writing: a kill -9
+# at a known point, so the test needs no polling and no long sweep.
+KILLED_AFTER = """
+import os, signal, sys
+
+import rrm_fast.sweep as sweep
+from rrm_fast.sweep import store
+
+config, after = sys.argv[1], int(sys.argv[2])
+save = store.Checkpoint.save
+
+
+def save_then_die(self, result):
+    path = save(self, result)
+    if len(list(self.dir.glob("cells-*.npz"))) == after:
+        (self.dir / ".tmp-killed-while-writing.npz").write_bytes(b"PK\\x03\\x04 half a shard")
+        os.kill(os.getpid(), signal.SIGKILL)
+    return path
+
+
+store.Checkpoint.save = save_then_die
+sweep.run(config, quiet=True)
+raise SystemExit("the sweep was not killed")
+"""
+
+
+def test_killed_sweep_resumes_to_the_uninterrupted_values(small_config, tmp_path, capsys):
+    """The fast kill -9 test: SIGKILL after 3 of 12 one-cell tasks, resume, compare."""
+    from rrm_fast.sweep.__main__ import main
+
+    c = copy.deepcopy(small_config)
+    c["output"] = "killed.nc"
+    c["execution"]["task_seconds"] = 1e-6  # one cell per task
+    killed = tmp_path / "killed.yaml"
+    killed.write_text(yaml.safe_dump(c, sort_keys=False))
+    parts = tmp_path / "killed.nc.parts"
+    proc = subprocess.run([sys.executable, "-c", KILLED_AFTER, str(killed), "3"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr
+    assert not (tmp_path / "killed.nc").exists()
+    assert len(list(parts.glob("cells-*.npz"))) == 3 and list(parts.glob(".tmp-*"))
+    saved = shard_cells(parts)
+    n_cells = 3 * 2 * 2
+    assert 0 < saved < n_cells
+
+    assert main([str(killed)]) == 0
+    err = capsys.readouterr().err
+    m = assert_search(r"(\d+) task\(s\) computed \((\d+) cells\), (\d+) cells restored", err)
+    assert int(m.group(3)) == saved
+    assert int(m.group(2)) == n_cells - saved
+    assert not parts.exists()
+
+    whole = sweep.run(killed, output=tmp_path / "whole.nc")
+    a = xr.open_dataset(tmp_path / "killed.nc")
+    for var in VALUES:
+        np.testing.assert_array_equal(a[var].values, whole[var].values, err_msg=var)
+    assert a.attrs["config_hash"] == whole.attrs["config_hash"]
+
+
+@pytest.mark.slow  # fast: test_killed_sweep_resumes_to_the_uninterrupted_values
 def test_kill_9_then_resume_equals_uninterrupted(small_config, tmp_path):
     c = slow_config(small_config)
     killed = tmp_path / "killed.yaml"
@@ -64,9 +126,8 @@ def test_kill_9_then_resume_equals_uninterrupted(small_config, tmp_path):
 
     rerun = run_cli(killed)
     assert rerun.returncode == 0, rerun.stderr
-    m = re.search(r"(\d+) task\(s\) computed \((\d+) cells\), (\d+) cells restored",
-                  rerun.stderr)
-    assert m, rerun.stderr
+    m = assert_search(r"(\d+) task\(s\) computed \((\d+) cells\), (\d+) cells restored",
+                      rerun.stderr)
     assert int(m.group(3)) == saved
     assert int(m.group(2)) == n_cells - saved
     assert not parts.exists()
@@ -109,7 +170,7 @@ def test_resume_in_process_and_mismatch_refused(small_config, tmp_path):
     changed = copy.deepcopy(small_config)
     changed["rubber"]["C"] = 2e4
     changed["sweep"].pop("C")
-    with pytest.raises(ConfigError, match=r"written by a different sweep.*--fresh"):
+    with raises(ConfigError, r"written by a different sweep.*--fresh"):
         sweep.run(sweep.load_config(changed, base_dir=tmp_path))
     sweep.run(sweep.load_config(changed, base_dir=tmp_path), fresh=True)
     assert not ck.dir.exists()
@@ -123,9 +184,14 @@ def test_execution_settings_do_not_change_the_key(small_config, tmp_path):
 
 
 @pytest.mark.parametrize("scheduler", ["synchronous", "local"])
-def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, scheduler):
+def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, capsys, scheduler):
     """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) keeps the work."""
+    from rrm_fast.sweep.__main__ import main
+
     c = slow_config(small_config)
+    if scheduler == "synchronous":
+        c["sweep"]["kinematics"] = ["patch"]  # 60 cells: plenty to interrupt, a short rerun
+    n_cells = 3 * 4 * 5 * len(c["sweep"]["kinematics"])
     c["output"] = "interrupted.nc"
     c["execution"]["scheduler"] = scheduler
     if scheduler == "local":
@@ -145,12 +211,17 @@ def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, scheduler):
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
     assert "Traceback" not in err
-    assert "interrupted" in err and "rerun the same command" in err
     saved = shard_cells(parts)
-    assert 0 < saved < 3 * 4 * 5 * 2
-    rerun = run_cli(path)
-    assert rerun.returncode == 0, rerun.stderr
-    assert f"{saved} cells restored" in rerun.stderr
+    assert 0 < saved < n_cells
+    assert_in(err, f"interrupted: {saved} of {n_cells} cells are saved in {parts}",
+              "rerun the same command")
+    # the rerun, in this process; the local one on the synchronous scheduler, which
+    # computes the same cells (the checkpoint's key ignores where they run) without a
+    # second cluster start-up
+    rerun = [str(path)] + (["--scheduler", "synchronous"] if scheduler == "local" else [])
+    assert main(rerun) == 0
+    assert_in(capsys.readouterr().err, f"({n_cells - saved} cells), {saved} cells restored")
+    assert not parts.exists()
 
 
 def test_checkpoint_without_results_is_started_afresh(small_config, tmp_path):

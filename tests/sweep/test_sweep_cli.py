@@ -1,14 +1,19 @@
 """The command line: every bad input gets one paragraph and exit 2, no traceback."""
 
 import copy
-import re
+import socket
+import time
 
+import numpy as np
 import pytest
+import xarray as xr
 import yaml
 
+import rrm_fast
 from rrm_fast.sweep.__main__ import build_parser, main
 
 from conftest import REPO, run_cli
+from helpers import assert_in, assert_search, squash
 
 
 def run_main(capsys, config_or_path, write_config, *args):
@@ -17,10 +22,6 @@ def run_main(capsys, config_or_path, write_config, *args):
     code = main([str(path), *args])
     out = capsys.readouterr()
     return code, out.out, out.err
-
-
-def flat(text):
-    return " ".join(text.split())
 
 
 def assert_one_paragraph(err):
@@ -58,7 +59,7 @@ def test_bad_config(small_config, write_config, capsys, changes, match):
     code, out, err = run_main(capsys, bad(small_config, **changes), write_config)
     assert code == 2
     assert_one_paragraph(err)
-    assert re.search(match, flat(err)), err
+    assert_search(match, err)
 
 
 def test_unreadable_profile(small_config, write_config, tmp_path, capsys):
@@ -67,7 +68,7 @@ def test_unreadable_profile(small_config, write_config, tmp_path, capsys):
     code, out, err = run_main(capsys, c, write_config)
     assert code == 2
     assert_one_paragraph(err)
-    assert "garbage.csv" in err
+    assert_in(err, "garbage.csv")
 
 
 def test_profile_too_short_for_the_tire(small_config, write_config, tmp_path, capsys):
@@ -78,7 +79,7 @@ def test_profile_too_short_for_the_tire(small_config, write_config, tmp_path, ca
     code, out, err = run_main(capsys, c, write_config)
     assert code == 2
     assert_one_paragraph(err)
-    assert "profile 'short'" in err and "needs at least" in flat(err)
+    assert_in(err, "profile 'short'", "needs at least")
 
 
 def test_output_not_writable_found_before_computing(small_config, write_config, tmp_path,
@@ -92,7 +93,7 @@ def test_output_not_writable_found_before_computing(small_config, write_config, 
     code, out, err = run_main(capsys, c, write_config)
     assert code == 2 and not called
     assert_one_paragraph(err)
-    assert "cannot be written" in flat(err) and "afile/sub/grid.nc" in flat(err)
+    assert_in(err, "cannot be written", "afile/sub/grid.nc")
 
 
 def test_yaml_syntax_error(tmp_path, capsys):
@@ -102,14 +103,13 @@ def test_yaml_syntax_error(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2
     assert_one_paragraph(err)
-    assert "YAML syntax error at line 4" in flat(err)
+    assert_in(err, "YAML syntax error at line 4")
 
 
 def test_dry_run_computes_nothing(small_config, write_config, tmp_path, capsys):
     code, out, err = run_main(capsys, small_config, write_config, "--dry-run")
     assert code == 0
-    assert "= 12 cells" in out and "tasks:" in out and "element-steps" in out
-    assert "estimated run time" in out and "timed probe" in out
+    assert_in(out, "= 12 cells", "tasks:", "element-steps", "estimated run time", "timed probe")
     assert not (tmp_path / "out" / "grid.nc").exists()
     assert not (tmp_path / "out" / "grid.nc.parts").exists()
 
@@ -118,45 +118,206 @@ def test_run_prints_where_and_how_to_open(small_config, write_config, tmp_path, 
     code, out, err = run_main(capsys, small_config, write_config, "--csv",
                               str(tmp_path / "g.csv"), "--no-profiles")
     assert code == 0, err
-    assert f"wrote {tmp_path / 'out' / 'grid.nc'}" in out
-    assert "xr.open_dataset(" in out
-    assert "12 cells" in flat(err) and "0 cells restored" in flat(err)  # the summary
-    import xarray as xr
-
+    assert_in(out, f"wrote {tmp_path / 'out' / 'grid.nc'}", "xr.open_dataset(")
+    assert_in(err, "12 cells", "0 cells restored")  # the summary
     ds = xr.open_dataset(tmp_path / "out" / "grid.nc")
     assert "z" not in ds and "mpd" in ds
     assert (tmp_path / "g.csv").read_text().count("\n") == 12 * 3 + 1
 
 
-def test_help_documents_every_option():
-    result = run_cli("--help", timeout=60)
-    assert result.returncode == 0
-    for action in build_parser()._actions:
-        for flag in action.option_strings:
-            assert flag in result.stdout, flag
-    for word in ("synchronous", "tcp://HOST:PORT", "exit status", "checkpoint"):
-        assert word in result.stdout
+# --- every option of the parser, each checked by what it does ---------------------------
+
+OPTIONS = {flag: action.dest for action in build_parser()._actions
+           for flag in action.option_strings}
+
+
+def free_port():
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+class Cli:
+    """``main([CONFIG, *args])`` in this process on ``small_config`` (12 cells, synchronous)."""
+
+    def __init__(self, config, tmp_path, capsys, monkeypatch):
+        self.tmp, self.capsys, self.monkeypatch = tmp_path, capsys, monkeypatch
+        self.output = tmp_path / "out" / "grid.nc"
+        self.config = tmp_path / "sweep.yaml"
+        self.config.write_text(yaml.safe_dump(copy.deepcopy(config), sort_keys=False))
+
+    def run(self, *args):
+        """(exit status, stdout, stderr); SystemExit (--help, --version) gives its code."""
+        try:
+            code = main([str(self.config), *map(str, args)])
+        except SystemExit as exc:
+            code = exc.code
+        captured = self.capsys.readouterr()
+        return code, captured.out, captured.err
+
+    def ok(self, *args):
+        code, out, err = self.run(*args)
+        assert code == 0, err
+        return out, err
+
+    def refused(self, *args):
+        code, out, err = self.run(*args)
+        assert code == 2, (code, out, err)
+        assert_one_paragraph(err)
+        return err
+
+
+def check_help(flag, cli):
+    out, err = cli.ok(flag)
+    assert_in(out, "usage: python -m rrm_fast.sweep", "config")
+    for other in OPTIONS:
+        assert other in out, other
+    # the epilog is written by hand: schedulers, checkpoints, exit codes, how to open
+    assert_in(out, "synchronous", "tcp://HOST:PORT", "rerunning the same command",
+              "exit status: 0 all cells ran; 1 written, some cells failed; 2 bad input; "
+              "130 interrupted", "xr.open_dataset")
+    assert not cli.output.exists()
+
+
+def check_version(flag, cli):
+    out, err = cli.ok(flag)
+    assert squash(out) == f"rrm_fast {rrm_fast.__version__} (python -m rrm_fast.sweep)"
+    assert not cli.output.exists()
+
+
+def check_output(flag, cli):
+    """--output overrides the config's output, relative to the current directory."""
+    here = cli.tmp / "cwd"
+    here.mkdir()
+    cli.monkeypatch.chdir(here)
+    out, err = cli.ok(flag, "sub/elsewhere.nc", "--quiet")
+    assert (here / "sub" / "elsewhere.nc").exists()
+    assert not cli.output.exists() and not (cli.tmp / "sub").exists()
+    assert_in(out, f"wrote {here / 'sub' / 'elsewhere.nc'}")
+
+
+def estimated_workers(out):
+    return int(assert_search(r"estimated run time: .* on (\d+) worker\(s\)", out).group(1))
+
+
+def check_scheduler(flag, cli):
+    """--scheduler overrides execution.scheduler (synchronous in the config)."""
+    assert estimated_workers(cli.ok("--dry-run")[0]) == 1  # synchronous: one worker
+    assert estimated_workers(cli.ok(flag, "local", "--workers", 3, "--dry-run")[0]) == 3
+    address = f"tcp://127.0.0.1:{free_port()}"
+    assert_in(cli.refused(flag, address, "--connect-timeout", 0.2),
+              f"no dask scheduler answers at {address}")
+    assert_in(cli.refused(flag, "cluster"), "--scheduler:", "'cluster'")
+    assert not cli.output.exists()
+
+
+def check_workers(flag, cli):
+    """--workers sets the local cluster's size (the dry run's estimate is per worker)."""
+    assert estimated_workers(cli.ok("--scheduler", "local", "--dry-run")[0]) >= 1
+    for n in (1, 5):
+        out, _ = cli.ok("--scheduler", "local", flag, n, "--dry-run")
+        assert estimated_workers(out) == n
+    assert_in(cli.refused("--scheduler", "local", flag, 0), "give at least 1 worker")
+
+
+def check_connect_timeout(flag, cli):
+    """--connect-timeout bounds the wait for a tcp:// scheduler (default 10 s)."""
+    address = f"tcp://127.0.0.1:{free_port()}"
+    t0 = time.monotonic()
+    err = cli.refused("--scheduler", address, flag, 0.3, "--dry-run")
+    assert time.monotonic() - t0 < 5
+    assert_in(err, f"no dask scheduler answers at {address}", "waited 0.3 s")
+    assert_in(cli.refused(flag, 0), "--connect-timeout 0.0", "positive number of seconds")
+
+
+def check_fresh(flag, cli):
+    """A checkpoint of another sweep is refused, and discarded with --fresh."""
+    import rrm_fast.sweep as sweep
+    from rrm_fast.sweep import store
+    from rrm_fast.sweep.grid import compute_cells
+
+    p = sweep.plan(cli.config, probe=False)
+    task = p.tasks_for(np.arange(p.grid.n_cells))[0]
+    prof = p.grid.profiles[task.profile].profile
+    other = store.Checkpoint(p.output, "the key of another sweep")
+    other.open()
+    other.save(compute_cells(prof.z, prof.dx, [p.grid.cell(int(i))[1] for i in task.cells],
+                             task.cells))
+    assert_in(cli.refused(), "was written by a different sweep", "--fresh")
+    assert not cli.output.exists() and other.dir.exists()
+    out, err = cli.ok(flag)
+    assert_in(err, "(12 cells), 0 cells restored")
+    assert cli.output.exists() and not other.dir.exists()
+
+
+def check_dry_run(flag, cli):
+    out, err = cli.ok(flag)
+    assert_in(out, "= 12 cells", "dry run: nothing computed.")
+    assert not cli.output.exists()
+    assert not cli.output.with_name("grid.nc.parts").exists()
+
+
+def check_csv(flag, cli):
+    out, err = cli.ok(flag, cli.tmp / "g.csv", "--quiet")
+    assert_in(out, f"wrote {cli.tmp / 'g.csv'}")
+    lines = (cli.tmp / "g.csv").read_text().splitlines()
+    assert len(lines) == 12 * 3 + 1 and "crr" in lines[0].split(",")
+
+
+def check_no_profiles(flag, cli):
+    cli.ok("--quiet", "--output", cli.tmp / "with.nc")
+    cli.ok(flag, "--quiet")
+    assert "z" in xr.open_dataset(cli.tmp / "with.nc")
+    ds = xr.open_dataset(cli.output)
+    assert "z" not in ds and "mpd" in ds and ds.crr.size == 12 * 3
+
+
+def check_quiet(flag, cli):
+    _, loud = cli.ok("--output", cli.tmp / "loud.nc")
+    assert_in(loud, "12 cells in")  # without it: the summary on stderr
+    out, err = cli.ok(flag)
+    assert err == ""
+    assert_in(out, f"wrote {cli.output}")
+
+
+CHECKS = {"help": check_help, "version": check_version, "output": check_output,
+          "scheduler": check_scheduler, "workers": check_workers,
+          "connect_timeout": check_connect_timeout, "fresh": check_fresh,
+          "dry_run": check_dry_run, "csv": check_csv, "no_profiles": check_no_profiles,
+          "quiet": check_quiet}
+
+
+@pytest.mark.parametrize("flag", sorted(OPTIONS))
+def test_every_flag_does_what_it_says(flag, small_config, tmp_path, capsys, monkeypatch):
+    """Each option string of the parser (aliases too) changes what the command does."""
+    check = CHECKS.get(OPTIONS[flag])
+    assert check is not None, f"{flag}: no check of what it does; add one to CHECKS"
+    check(flag, Cli(small_config, tmp_path, capsys, monkeypatch))
 
 
 def test_version():
-    import rrm_fast
-
     result = run_cli("--version", timeout=60)
-    assert result.returncode == 0 and rrm_fast.__version__ in result.stdout
+    assert result.returncode == 0 and rrm_fast.__version__ in squash(result.stdout)
 
 
 def test_bundled_default_config_dry_run():
-    result = run_cli(REPO / "configs" / "grid.yaml", "--dry-run", timeout=120)
+    """The fast check of the bundled config: valid, 300 cells, well under a minute of work."""
+    result = run_cli(REPO / "configs" / "grid.yaml", "--dry-run", "--workers", "2",
+                     timeout=120)
     assert result.returncode == 0, result.stderr
-    assert "profile 10" in result.stdout and "captif" not in result.stderr
+    assert "captif" not in result.stderr
+    assert_in(result.stdout, "profile 10", "= 300 cells", "dry run: nothing computed.")
+    seconds = float(assert_search(r"estimated run time: (\S+) s of compute on 2 worker",
+                                  result.stdout).group(1))
+    assert seconds < 30  # the other half of the minute: cluster start-up and writing
 
 
+@pytest.mark.slow  # fast: test_bundled_default_config_dry_run (size and estimated time)
 def test_bundled_default_config_runs_in_under_a_minute(tmp_path):
-    import time
-
     t0 = time.time()
     result = run_cli(REPO / "configs" / "grid.yaml", "--output", tmp_path / "grid.nc",
                      "--workers", "2", timeout=300)
     assert result.returncode == 0, result.stderr
     assert time.time() - t0 < 60
-    assert "open it with" in result.stdout and "300 cells" in result.stderr
+    assert_in(result.stdout, "open it with")
+    assert_in(result.stderr, "300 cells")

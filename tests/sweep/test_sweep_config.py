@@ -9,6 +9,8 @@ from rrm_fast.errors import ConfigError
 from rrm_fast.sweep import load_config
 from rrm_fast.sweep.config import to_si
 
+from helpers import raises
+
 
 def with_(config, **changes):
     c = copy.deepcopy(config)
@@ -90,19 +92,19 @@ def test_points_csv(small_config, write_config, tmp_path):
     ({"model__mu_loc": -0.1}, r"model.mu_loc = -0.1 is not allowed"),
 ])
 def test_invalid(small_config, changes, match):
-    with pytest.raises(ConfigError, match=match):
+    with raises(ConfigError, match):
         load_config(with_(small_config, **changes))
 
 
 def test_yaml_syntax_error_names_the_line(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("output: x.nc\ntire: {radius: 0.029\nrubber: {K: 1}\n")
-    with pytest.raises(ConfigError, match=r"YAML syntax error at line 3"):
+    with raises(ConfigError, r"YAML syntax error at line 3"):
         load_config(path)
 
 
 def test_missing_config_file(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read the config file"):
+    with raises(ConfigError, "cannot read the config file"):
         load_config(tmp_path / "nope.yaml")
 
 

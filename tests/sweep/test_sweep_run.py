@@ -12,6 +12,8 @@ import rrm_fast.sweep as sweep
 from rrm_fast import metadata
 from rrm_fast.profiles import load_profile, surrogate
 
+from helpers import assert_in, squash
+
 PER_CELL = ("crr_moment", "contact_fraction", "delta_mean", "half_slots", "n_avg")
 
 
@@ -93,12 +95,12 @@ def test_failed_cells_keep_their_message(small_config, tmp_path, capsys):
 
     assert main([str(path), "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert "3 cell(s) FAILED" in err and "leaves no rubber" in err
+    assert_in(err, "3 cell(s) FAILED", "leaves no rubber")
     ds = xr.open_dataset(tmp_path / "out" / "grid.nc")
     bad = ds.sel(groove_width=1e-3)
     assert (bad.status == metadata.STATUS_FAILED).all()
     assert np.isnan(bad.crr).all() and (bad.half_slots == -1).all()
-    assert all("ParameterError: groove_width" in str(e) for e in bad.error.values.ravel())
+    assert all("ParameterError: groove_width" in squash(e) for e in bad.error.values.ravel())
     good = ds.sel(groove_width=[0.0, 2e-4])
     assert (good.status == 0).all() and (good.error == "").all()
 
@@ -169,6 +171,6 @@ def test_undefined_mpd_is_explained_not_silent(tmp_path, alpha, valid):
     assert np.isfinite(float(ds.mpd[0])) == valid
     assert (note == "") == valid
     if not valid:
-        assert "MPD undefined" in note and "spike_alpha = 3.0" in note
-        assert "station_10: MPD undefined" in outcome.summary()
-    assert ds.texture_note.attrs["long_name"].startswith("why a profile")
+        assert_in(note, "MPD undefined", "spike_alpha = 3.0")
+        assert_in(outcome.summary(), "station_10: MPD undefined")
+    assert squash(ds.texture_note.attrs["long_name"]).startswith("why a profile")

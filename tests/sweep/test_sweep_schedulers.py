@@ -1,7 +1,9 @@
 """The same sweep on every scheduler gives identical values.
 
-synchronous, an embedded LocalCluster with 2 worker processes, and a real
-``dask scheduler`` + ``dask worker`` started here on 127.0.0.1 (random free port).
+synchronous, an embedded LocalCluster with 2 worker processes, and a tcp:// scheduler on
+127.0.0.1 (random free port): in the default run a dask cluster in this process (its two
+worker threads take tasks over tcp like any remote worker), in the slow run also a real
+``dask scheduler`` + ``dask worker`` started as separate processes.
 """
 
 import os
@@ -17,6 +19,8 @@ import xarray as xr
 
 import rrm_fast.sweep as sweep
 
+from helpers import assert_in
+
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
           "delta_mean", "half_slots", "n_avg", "error", "z", "mpd")
 
@@ -27,9 +31,26 @@ def free_port():
         return s.getsockname()[1]
 
 
-@pytest.fixture(scope="module")
-def dask_cluster():
-    """A dask scheduler and one `dask worker` with 2 processes, stopped afterwards."""
+@pytest.fixture(scope="module", params=[
+    "in-process", pytest.param("dask-cli", marks=pytest.mark.slow)])
+def dask_cluster(request):
+    """The address of a tcp:// dask cluster with 2 workers, stopped afterwards.
+
+    in-process: a LocalCluster of this process (0.5 s to start); dask-cli (slow): a
+    ``dask scheduler`` and one ``dask worker`` with 2 processes, as a user starts them.
+    """
+    if request.param == "in-process":
+        from distributed import LocalCluster
+
+        with LocalCluster(n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
+                          host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster:
+            yield cluster.scheduler_address
+        return
+    yield from dask_cli_cluster()
+
+
+def dask_cli_cluster():
+    """A dask scheduler and one `dask worker` with 2 processes, killed afterwards."""
     port = free_port()
     address = f"tcp://127.0.0.1:{port}"
     env = dict(os.environ, NUMBA_NUM_THREADS="1")
@@ -81,15 +102,27 @@ def assert_same_values(a, b):
         np.testing.assert_array_equal(a[c].values, b[c].values, err_msg=c)
 
 
-def test_every_scheduler_gives_identical_values(small_config, tmp_path, dask_cluster):
-    small_config["sweep"]["kinematics"] = ["patch", "rolling"]
-    small_config["execution"]["task_seconds"] = 0.001  # many tasks: exercise batching
-    ref = run_on(small_config, tmp_path, "synchronous")
-    local = run_on(small_config, tmp_path, "local", workers=2)
-    remote = run_on(small_config, tmp_path, dask_cluster)
-    assert_same_values(ref, local)
+def many_tasks(config):
+    config["sweep"]["kinematics"] = ["patch", "rolling"]
+    config["execution"]["task_seconds"] = 0.001  # many tasks: exercise batching
+    return config
+
+
+def test_tcp_scheduler_gives_identical_values(small_config, tmp_path, dask_cluster):
+    config = many_tasks(small_config)
+    ref = run_on(config, tmp_path, "synchronous")
+    remote = run_on(config, tmp_path, dask_cluster)
     assert_same_values(ref, remote)
     assert (ref.status == 0).sum() > 0
+
+
+@pytest.mark.slow  # fast: test_tcp_scheduler_gives_identical_values[in-process]
+def test_local_cluster_gives_identical_values(small_config, tmp_path):
+    """The embedded LocalCluster: 2 worker processes (a few seconds to start)."""
+    config = many_tasks(small_config)
+    ref = run_on(config, tmp_path, "synchronous")
+    local = run_on(config, tmp_path, "local", workers=2)
+    assert_same_values(ref, local)
 
 
 def test_unreachable_scheduler_is_named(small_config, tmp_path, capsys):
@@ -105,7 +138,7 @@ def test_unreachable_scheduler_is_named(small_config, tmp_path, capsys):
                  "--connect-timeout", "1", "--quiet"])
     err = capsys.readouterr().err
     assert code == 2
-    assert f"tcp://127.0.0.1:{port}" in err and "no dask scheduler answers" in err
+    assert_in(err, f"tcp://127.0.0.1:{port}", "no dask scheduler answers")
     assert "Traceback" not in err
     assert time.time() - t0 < 30
 
@@ -119,8 +152,8 @@ def test_dry_run_checks_a_tcp_scheduler(small_config, tmp_path, capsys, dask_clu
     path.write_text(yaml.safe_dump(small_config))
     assert main([str(path), "--scheduler", dask_cluster, "--dry-run"]) == 0
     out = capsys.readouterr().out
-    assert f"scheduler: {dask_cluster} answers with 2 worker(s)" in out
+    assert_in(out, f"scheduler: {dask_cluster} answers with 2 worker(s)")
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
     dead = f"tcp://127.0.0.1:{free_port()}"
     assert main([str(path), "--scheduler", dead, "--dry-run", "--connect-timeout", "1"]) == 2
-    assert "no dask scheduler answers" in capsys.readouterr().err
+    assert_in(capsys.readouterr().err, "no dask scheduler answers")
