@@ -1,0 +1,292 @@
+"""Tread rubber: Kelvin-Voigt pair, Prony series and time-temperature shift (MODEL.md
+"Generalised tread rubber").
+
+A :class:`Rubber` holds what the tread element needs: the Kelvin-Voigt pair (K, C), the
+Maxwell arms (K_i, tau_i) of a Prony series and, optionally, a shift law (WLF or
+Arrhenius) that moves every relaxation time and the dashpot with temperature. Its
+:meth:`Rubber.kwargs` are :func:`rrm_fast.simulate` keyword arguments.
+
+Stiffnesses here are those of the model's Winkler layer, per unit area and unit
+compression [N m-3]: a modulus E [Pa] over a tread depth h [m] gives K = E / h
+(:func:`layer_stiffness`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from .errors import ParameterError
+
+__all__ = ["Rubber", "WLF", "Arrhenius", "layer_stiffness", "check_prony", "RUBBERS",
+           "WS_KV", "GENERIC_TREAD"]
+
+GAS_CONSTANT = 8.314462618  # J mol-1 K-1
+
+
+@dataclass(frozen=True)
+class WLF:
+    """Williams-Landel-Ferry shift: log10 a_T = -C1 (T - T_ref) / (C2 + T - T_ref).
+
+    Attributes
+    ----------
+    C1 : float  [1]
+    C2 : float  [K]
+    T_ref : float  reference temperature [K]
+    """
+
+    C1: float
+    C2: float
+    T_ref: float
+
+    def log10_shift(self, T: float) -> float:
+        dT = T - self.T_ref
+        if self.C2 + dT <= 0.0:
+            raise ParameterError(
+                f"temperature = {T!r} K is at or below the WLF singularity T_ref - C2 = "
+                f"{self.T_ref - self.C2!r} K: WLF holds above the glass transition only."
+            )
+        return -self.C1 * dT / (self.C2 + dT)
+
+
+@dataclass(frozen=True)
+class Arrhenius:
+    """Arrhenius shift: ln a_T = (E_a / R) (1/T - 1/T_ref).
+
+    Attributes
+    ----------
+    E_a : float  activation energy [J mol-1]
+    T_ref : float  reference temperature [K]
+    """
+
+    E_a: float
+    T_ref: float
+
+    def log10_shift(self, T: float) -> float:
+        return self.E_a / GAS_CONSTANT * (1.0 / T - 1.0 / self.T_ref) / math.log(10.0)
+
+
+def check_prony(prony, where="prony"):
+    """The Maxwell arms as a tuple of (K_i [N m-3], tau_i [s]) pairs, or ParameterError."""
+    if prony is None:
+        return ()
+    try:
+        arms = tuple((float(k), float(t)) for k, t in prony)
+    except (TypeError, ValueError):
+        raise ParameterError(
+            f"{where} = {_excerpt(prony)} is not a sequence of (K_i, tau_i) pairs: give e.g. "
+            f"{where}=[(1e8, 1e-3), (5e7, 1e-2)] with K_i [N m-3] and tau_i [s]."
+        ) from None
+    for i, (k, t) in enumerate(arms):
+        if not (math.isfinite(k) and k > 0.0 and math.isfinite(t) and t > 0.0):
+            raise ParameterError(
+                f"{where}[{i}] = ({k!r}, {t!r}): an arm needs a finite stiffness K_i > 0 "
+                "[N m-3] and a finite relaxation time tau_i > 0 [s]."
+            )
+    return arms
+
+
+def _excerpt(value, limit=60):
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def layer_stiffness(modulus: float, depth: float) -> float:
+    """K = E / h [N m-3]: a layer of modulus ``modulus`` [Pa] and depth ``depth`` [m]."""
+    return modulus / depth
+
+
+@dataclass(frozen=True)
+class Rubber:
+    """A tread compound for the model.
+
+    Attributes
+    ----------
+    name : str
+    description : str
+        What it is and where its numbers come from.
+    K : float
+        Long-time stiffness of the Kelvin-Voigt spring [N m-3].
+    C : float
+        Kelvin-Voigt dashpot at the reference temperature [N s m-3].
+    prony : tuple of (float, float)
+        Maxwell arms (K_i [N m-3], tau_i [s]) at the reference temperature.
+    shift : WLF or Arrhenius or None
+        How C and every tau_i move with temperature; None: temperature is not an input.
+    """
+
+    name: str
+    description: str
+    K: float
+    C: float
+    prony: tuple = ()
+    shift: WLF | Arrhenius | None = None
+    source: str = field(default="", compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "prony", check_prony(self.prony))
+
+    def shift_factor(self, temperature: float) -> float:
+        """a_T at ``temperature`` [K] (1 exactly at the reference temperature)."""
+        if self.shift is None:
+            raise ParameterError(
+                f"rubber {self.name!r} has no shift law (wlf or arrhenius): temperature is "
+                "not an input for it. Give a WLF (C1, C2, T_ref) to use temperature."
+            )
+        if not (isinstance(temperature, (int, float)) and math.isfinite(temperature)
+                and temperature > 0.0):
+            raise ParameterError(f"temperature = {temperature!r} K: give a finite absolute "
+                                 "temperature > 0 [K] (e.g. 293.15 for 20 degC).")
+        if temperature == self.shift.T_ref:
+            return 1.0
+        return 10.0 ** self.shift.log10_shift(float(temperature))
+
+    def at(self, temperature: float) -> "Rubber":
+        """The compound at ``temperature`` [K]: C and every tau_i times a_T, no shift law."""
+        a = self.shift_factor(temperature)
+        if a == 1.0:
+            return replace(self, shift=None)
+        return replace(self, C=self.C * a, prony=tuple((k, t * a) for k, t in self.prony),
+                       shift=None, name=f"{self.name}@{temperature:g}K")
+
+    def kwargs(self, temperature: float | None = None) -> dict:
+        """The :func:`rrm_fast.simulate` keywords K, C, prony (shifted to ``temperature``)."""
+        r = self if temperature is None else self.at(temperature)
+        return {"K": r.K, "C": r.C, "prony": list(r.prony) or None}
+
+    def describe(self) -> dict:
+        """Attributes for a result: the compound's name, description and every number."""
+        out = {"rubber": self.name, "rubber_description": self.description,
+               "rubber_K": self.K, "rubber_C": self.C,
+               "rubber_prony_K": [k for k, _ in self.prony],
+               "rubber_prony_tau": [t for _, t in self.prony]}
+        if isinstance(self.shift, WLF):
+            out.update(rubber_wlf=[self.shift.C1, self.shift.C2, self.shift.T_ref])
+        elif isinstance(self.shift, Arrhenius):
+            out.update(rubber_arrhenius=[self.shift.E_a, self.shift.T_ref])
+        return out
+
+    @classmethod
+    def from_table(cls, path, *, name=None, K=None, C=0.0, shift=None, description=""):
+        """A compound from a Prony table, in one of two layouts.
+
+        - A CSV whose header names the columns ``K_i`` [N m-3] and ``tau_i`` [s], one arm
+          a row; ``K`` (the long-time stiffness) is then an argument.
+        - An FE material-card style list, one arm a line ``g_i, tau_i``: relative moduli,
+          fractions of the instantaneous stiffness K_0 = K / (1 - sum g_i), as in
+          ``*VISCOELASTIC, TIME=PRONY`` cards; ``K`` scales it.
+        Lines starting with ``*`` or ``#`` are comments.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+        name : str, optional
+            Default the file stem.
+        K : float
+            Long-time stiffness [N m-3].
+        C : float
+            Kelvin-Voigt dashpot [N s m-3], default 0.
+        shift : WLF or Arrhenius, optional
+        description : str, optional
+        """
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8", errors="strict")
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ParameterError(f"cannot read the Prony table {str(path)!r}: {exc}") from None
+        lines = [ln.strip() for ln in text.splitlines()
+                 if ln.strip() and not ln.lstrip().startswith(("*", "#"))]
+        if not lines:
+            raise ParameterError(f"the Prony table {str(path)!r} has no arms.")
+        header = [h.strip().lower() for h in re.split(r"[,;\t]", lines[0])]
+        arms = []
+        if "k_i" in header and "tau_i" in header:
+            rows = csv.DictReader(lines, fieldnames=header)
+            next(rows)
+            for i, row in enumerate(rows):
+                arms.append((row["k_i"], row["tau_i"]))
+            if K is None:
+                raise ParameterError(f"{str(path)!r}: give K, the long-time stiffness [N m-3].")
+        else:
+            if K is None:
+                raise ParameterError(
+                    f"{str(path)!r} is a relative (g_i, tau_i) card: give K, the long-time "
+                    "stiffness [N m-3], to scale it.")
+            g = []
+            for i, ln in enumerate(lines):
+                parts = [p for p in re.split(r"[,;\s]+", ln) if p]
+                if len(parts) < 2:
+                    raise ParameterError(f"{str(path)!r} line {i + 1}: expected 'g_i, tau_i'.")
+                g.append((float(parts[0]), float(parts[-1])))
+            total = sum(gi for gi, _ in g)
+            if not 0.0 <= total < 1.0:
+                raise ParameterError(f"{str(path)!r}: the relative moduli g_i sum to {total!r}; "
+                                     "they must sum to less than 1.")
+            # g_i are fractions of the instantaneous stiffness K0 = K / (1 - sum g)
+            k0 = K / (1.0 - total)
+            arms = [(gi * k0, ti) for gi, ti in g]
+        return cls(name or path.stem, description or f"Prony table {path.name}", float(K),
+                   float(C), tuple(arms), shift, source=str(path))
+
+    @classmethod
+    def from_master_curve(cls, frequency, storage, loss, *, depth, T_ref, name="fitted",
+                          shift=None, n_arms=None):
+        """Fit a Prony series to a DMA master curve with pyvisco (the ``visco`` extra).
+
+        Parameters
+        ----------
+        frequency : array_like  [Hz]
+        storage, loss : array_like  E' and E'' [Pa]
+        depth : float  tread depth [m]: K = E / depth
+        T_ref : float  temperature of the master curve [K]
+        n_arms : int, optional  reduce the series to this many arms
+        """
+        try:
+            import pyvisco  # noqa: F401
+        except ImportError:
+            raise ParameterError(
+                "fitting a master curve needs pyvisco: pip install 'rrm_fast[visco]' (a CSV "
+                "of Prony terms works without it: Rubber.from_table)."
+            ) from None
+        from ._visco_fit import fit_prony
+
+        e_inf, arms = fit_prony(frequency, storage, loss, T_ref=T_ref, n_arms=n_arms)
+        return cls(name, f"Prony series fitted by pyvisco to a master curve at {T_ref} K",
+                   layer_stiffness(e_inf, depth), 0.0,
+                   tuple((layer_stiffness(e, depth), t) for e, t in arms), shift)
+
+
+# The Kelvin-Voigt rubber of the WS-cone preset (MODEL.md "Reference values").
+WS_KV = Rubber(
+    name="ws_kv",
+    description="the Kelvin-Voigt rubber of the WS-cone preset (K 3e8 N m-3, C 1e4 N s m-3; "
+                "MODEL.md 'Reference values from the paper'), no arms, no shift law",
+    K=3.0e8, C=1.0e4,
+)
+
+# A generic tread compound: an SBR-like rubbery plateau of 3 MPa over a 10 mm tread
+# (K = 3e8 N m-3, the WS preset's), a glassy stiffness 100x that, and a relaxation spectrum
+# spread log-uniformly between the two (nine arms of equal stiffness, one a decade, tau_i
+# from 1e-12 s to 1e-4 s at T_ref); the WLF "universal" constants C1 = 8.86, C2 = 101.6 K
+# at T_ref = Tg + 50 K (Williams, Landel and Ferry, J. Am. Chem. Soc. 77 (1955) 3701),
+# with Tg = 223 K, typical of an SBR tread. At 20 degC (a_T = 0.035) every arm is faster
+# than a WS-cone step and the compound acts as a Kelvin-Voigt pair with C ~ 1.2e4 N s m-3,
+# close to the WS preset; colder, its slow arms stiffen and dissipate more. Illustrative,
+# not a measured compound: fit a measured master curve (Rubber.from_master_curve) for a
+# real tread.
+GENERIC_TREAD = Rubber(
+    name="generic_tread",
+    description="generic SBR-like tread compound: rubbery 3 MPa / glassy 300 MPa over a "
+                "10 mm tread (K 3e8 N m-3), nine Maxwell arms of 3.3e9 N m-3, one per "
+                "decade 1e-12..1e-4 s at T_ref, WLF universal constants (C1 8.86, C2 "
+                "101.6 K) at T_ref = Tg + 50 K = 273.15 K (Williams, Landel, Ferry 1955); "
+                "illustrative, not measured",
+    K=3.0e8, C=0.0,
+    prony=tuple((99.0 * 3.0e8 / 9.0, 10.0 ** -e) for e in range(12, 3, -1)),
+    shift=WLF(8.86, 101.6, 273.15),
+)
+
+RUBBERS = {r.name: r for r in (WS_KV, GENERIC_TREAD)}
