@@ -57,7 +57,7 @@ def test_prony_checks():
     assert check_prony([[1, 2]]) == ((1.0, 2.0),)
     with raises(ParameterError, r"prony\[1\] = \(1.0, 0.0\)"):
         check_prony([(1, 1), (1, 0)])
-    with raises(ParameterError, "not a sequence of (K_i, tau_i) pairs"):
+    with raises(ParameterError, r"not a sequence of \(K_i, tau_i\) pairs"):
         check_prony([1, 2, 3])
 
 
