@@ -11,9 +11,12 @@
 
 Every function takes the result Dataset and a cell (``sel``, a dict of swept
 parameter values; unset ones default to the middle of their axis), returns the matplotlib
-Figure and, given ``path``, writes ``path.png`` and ``path.svg``. The command line is
-``python -m rrm_fast.report plot NAME RESULT.nc``. Without a display the Agg backend is
-used.
+Figure and, given ``path``, writes ``path.png`` and ``path.svg``. Where the result carries
+``crr_sem`` (the standard error of each mean Crr, MODEL.md "Energy audit and error
+bars"), model Crr is drawn with error bars of one standard error; results without it, or
+points whose crr_sem is NaN (profiles too short for two blocks), get plain markers.
+The command line is ``python -m rrm_fast.report plot NAME RESULT.nc``. Without a display
+the Agg backend is used.
 """
 
 from __future__ import annotations
@@ -147,6 +150,29 @@ def _fit_line(ax, x, y, fit, color, label_prefix, scale_x=1.0):
             label=f"{label_prefix}fit, $R^2$ = {float(fit.r2):.3f}")
 
 
+def _sem_values(obj, shape=None):
+    """crr_sem of ``obj`` (a Dataset, or the error DataArray itself) as an array reshaped
+    to ``shape``; None when there is none."""
+    sem = analysis.sem_variable(obj) if hasattr(obj, "data_vars") else obj
+    if sem is None:
+        return None
+    values = np.asarray(sem.values, dtype=float)
+    return values.reshape(shape) if shape is not None else values
+
+
+def _points(ax, x, y, yerr, fmt, **style):
+    """Markers (and lines) with error bars of ``yerr`` where it is finite, else plain.
+
+    Error bars are the one-standard-error bars of crr_sem: a NaN error (no error bar
+    for that profile) draws nothing, and without any finite error the call is a plain
+    ``plot``, so figures of results without crr_sem look as they always did.
+    """
+    if yerr is not None and np.isfinite(yerr).any():
+        return ax.errorbar(x, y, yerr=np.where(np.isfinite(yerr), yerr, np.nan), fmt=fmt,
+                           capsize=2.0, elinewidth=0.8, **style)
+    return ax.plot(x, y, fmt, **style)
+
+
 def _annotate_points(ax, x, y, names):
     for xi, yi, name in zip(x, y, names):
         if np.isfinite(xi) and np.isfinite(yi):
@@ -183,7 +209,10 @@ def crr_mpd(ds, sel=None, *, measured=None, measured_label="measured Crr", path=
     mpd = one["mpd"].values
     crr = one["crr"].values
     fit = analysis.texture_regression(one)
-    ax.plot(mpd * 1e3, crr, "o", color="C0", label="model (RRM)")
+    sem = _sem_values(one, crr.shape)
+    _points(ax, mpd * 1e3, crr, sem, "o", color="C0",
+            label="model (RRM)" + (r" $\pm$ crr_sem" if sem is not None
+                                   and np.isfinite(sem).any() else ""))
     _annotate_points(ax, mpd * 1e3, crr, one["profile"].values)
     if np.isfinite(fit.r2):
         _fit_line(ax, mpd, crr, fit, "C0", "", scale_x=1e3)
@@ -242,11 +271,14 @@ def crr_texture(ds, measure="rsk", sel=None, *, path=None):
     one = _select(ds, cell)
     x = one[measure].values
     y = one["crr"].values.reshape(x.size, -1)[:, 0]
+    sem = _sem_values(one, (x.size, -1))
+    sem = sem[:, 0] if sem is not None else None
     sets = analysis.surface_labels(one) or [str(p) for p in one["profile"].values]
     fig, ax = plt.subplots(figsize=(5.6, 4.4))
     for i, group in enumerate(dict.fromkeys(sets)):
         mask = np.array([s == group for s in sets])
-        ax.plot(x[mask] * scale, y[mask], "o", color=f"C{i % 10}", label=group)
+        _points(ax, x[mask] * scale, y[mask], sem[mask] if sem is not None else None, "o",
+                color=f"C{i % 10}", label=group)
     fit = analysis.texture_regression(one, (measure,))
     if np.isfinite(fit.r2):
         _fit_line(ax, x, y, fit, "0.3", "all profiles: ", scale_x=scale)
@@ -267,7 +299,8 @@ def crr_measured(ds, measured, sel=None, *, measured_label="measured Crr", path=
     c = analysis.correlate(one, measured)
     fig, ax = plt.subplots(figsize=(5.4, 4.4))
     x, y = c.measured.values, c.model.values
-    ax.plot(x, y, "o", color="C0", label=f"model against {measured_label}")
+    _points(ax, x, y, _sem_values(c.model_sem), "o", color="C0",
+            label=f"model against {measured_label}")
     _annotate_points(ax, x, y, c.measured[c.by].values)
     xs = np.linspace(np.nanmin(x), np.nanmax(x), 50)
     ax.plot(xs, float(c.intercept) + float(c.slope) * xs, "--", color="C0", lw=1.2,
@@ -314,13 +347,17 @@ def crr_parameters(ds, sel=None, *, parameters=None, path=None):
     n = len(parameters)
     cols = min(n, 3)
     rows = -(-n // cols)
+    sem = analysis.sem_variable(ds)
     fig, axes = plt.subplots(rows, cols, figsize=(4.6 * cols, 3.8 * rows), squeeze=False)
     for ax, p in zip(axes.ravel(), parameters):
         others = {k: v for k, v in cell.items() if k != p}
         line = analysis.select_cell(crr, others)
+        err = analysis.select_cell(sem, others) if sem is not None else None
         x = line[p].values.astype(float)
         for name in line["profile"].values:
-            ax.plot(x, line.sel(profile=name).values, "o-", ms=3, lw=1.2, label=str(name))
+            _points(ax, x, line.sel(profile=name).values,
+                    _sem_values(err.sel(profile=name)) if err is not None else None, "o-",
+                    ms=3, lw=1.2, label=str(name))
         if np.all(x > 0) and analysis.axis_transform(x) == "log":
             ax.set_xscale("log")
         elif np.all(x >= 0) and x.max() / max(x[x > 0].min(), 1e-300) >= 100:
@@ -455,12 +492,18 @@ def crr_series(ds, profile=None, sel=None, *, path=None):
     fig, axes = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True,
                              gridspec_kw={"height_ratios": [2.0, 1.0]})
     ax = axes[0]
+    sems = _sem_values(out)
     for i, mu in enumerate(np.atleast_1d(out["mu_loc"].values)):
         series = out["crr_t"].isel(mu_loc=i).values
         mean = float(np.atleast_1d(out["crr"].values)[i])
+        sem = float(np.atleast_1d(sems)[i]) if sems is not None else np.nan
+        text = rf" $\pm$ {sem:.2g}" if np.isfinite(sem) else ""
         ax.plot(x_mm, series, lw=0.6, color=f"C{i}", alpha=0.8,
-                label=rf"$\mu_{{loc}}$ = {mu:.3g}: Crr = {mean:.4g}")
+                label=rf"$\mu_{{loc}}$ = {mu:.3g}: Crr = {mean:.4g}{text}")
         ax.hlines(mean, x_mm[n_warm], x_mm[-1], colors=f"C{i}", linestyles="--", lw=1.2)
+        if np.isfinite(sem):  # the mean's error bar (crr_sem), over the averaged steps
+            ax.fill_between([x_mm[n_warm], x_mm[-1]], mean - sem, mean + sem,
+                            color=f"C{i}", alpha=0.25, lw=0)
     ax.axvspan(x_mm[0], x_mm[n_warm], color="0.85", label=f"warm-up ({n_warm} steps, "
                "discarded)")
     ax.set_ylabel("Crr$_n$")

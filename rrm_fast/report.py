@@ -85,8 +85,11 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
     """The summary of a result as text: per profile MPD, Rsk, Crr, status counts, fits.
 
     With at most ``max_columns`` parameter sets Crr is shown for each; otherwise at the
-    chosen cell (``sel``, defaults as in :func:`rrm_fast.plot.default_cell`) and as min,
-    median and max over the grid.
+    chosen cell (``sel``, defaults as in :func:`rrm_fast.plot.default_cell`), with its
+    standard error crr_sem when the result has one, and as min, median and max over the
+    grid. The fits give their slopes with standard errors; with crr_sem also the fit
+    weighted by 1 / crr_sem^2 and its chi^2 per degree of freedom (near 1: the scatter
+    about the line is what the finite profiles explain; far above: it is texture).
     """
     from .plot import default_cell
 
@@ -104,6 +107,7 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
     if fixed:
         lines.append("fixed: " + ", ".join(fixed))
     counts = analysis.status_counts(ds)
+    has_sem = analysis.sem_variable(ds) is not None
     head = f"{'profile':>10} {'set':>8} {'MPD[mm]':>8} {'Rsk':>6} {'RMSslope':>8}"
     if n_cells <= max_columns:
         labels = [_cell_label(dict(zip(pdims, c if isinstance(c, tuple) else (c,))))
@@ -115,7 +119,8 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
     else:
         cell = default_cell(ds, sel)
         lines.append(f"Crr at the cell {_cell_label(cell)}, and over the grid")
-        cols = [f"{'Crr(cell)':>10}", f"{'min':>10}", f"{'median':>10}", f"{'max':>10}"]
+        cols = [f"{'Crr(cell)':>10}", *([f"{'sem':>8}"] if has_sem else []),
+                f"{'min':>10}", f"{'median':>10}", f"{'max':>10}"]
     lines.append(head + " " + " ".join(cols) + f" {'ok':>5} {'locked':>6} {'failed':>6}")
     sets = analysis.surface_labels(ds) or names
     at_cell = analysis.select_cell(ds.isel(point=int(cell["point"])) if cell and "point"
@@ -129,9 +134,10 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
             row += " " + " ".join(f"{v:10.4g}" for v in values)
         else:
             here = float(at_cell["crr"].isel(profile=i))
-            row += (f" {here:10.4g} {np.nanmin(values):10.4g} {np.nanmedian(values):10.4g}"
-                    f" {np.nanmax(values):10.4g}" if np.isfinite(values).any()
-                    else " " + " ".join(f"{'nan':>10}" for _ in range(4)))
+            sem = (f" {float(at_cell['crr_sem'].isel(profile=i)):8.2g}" if has_sem else "")
+            spread = ((np.nanmin(values), np.nanmedian(values), np.nanmax(values))
+                      if np.isfinite(values).any() else (np.nan,) * 3)
+            row += f" {here:10.4g}{sem} " + " ".join(f"{v:10.4g}" for v in spread)
         row += (f" {int(counts['ok'][i]):5d} {int(counts['wedge_locked'][i]):6d} "
                 f"{int(counts['failed'][i]):6d}")
         lines.append(row)
@@ -143,7 +149,13 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
         lines.append(f"at {_cell_label(cell) or 'the only cell'}:")
         fit = analysis.texture_regression(one)
         lines.append(f"  Crr on MPD: R^2 = {float(fit.r2):.3f}, slope = "
-                     f"{float(fit.slope) * 1e-3:.4g} per mm MPD")
+                     f"{float(fit.slope) * 1e-3:.4g} +- {float(fit.slope_se) * 1e-3:.2g} "
+                     "per mm MPD")
+        if analysis.sem_variable(one) is not None:
+            wfit = analysis.texture_regression(one, weights="sem")
+            lines.append(f"  weighted by 1/crr_sem^2: slope = "
+                         f"{float(wfit.slope) * 1e-3:.4g} +- {float(wfit.slope_se) * 1e-3:.2g}"
+                         f" per mm MPD, chi^2/dof = {float(wfit.chi2_red):.3g}")
         if all(m in ds for m in analysis.MPD_RSK_SLOPE) and len(names) >= 5:
             fit3 = analysis.texture_regression(one, analysis.MPD_RSK_SLOPE)
             lines.append(f"  Crr on MPD + Rsk + RMS slope: R^2 = {float(fit3.r2):.3f} "

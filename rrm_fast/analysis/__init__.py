@@ -14,6 +14,10 @@ The questions of the paper (Kane, Riahi, Do 2021) map onto these functions:
 - The unknown K, C, mu_loc of the paper: :func:`calibrate`.
 - Which parameter matters: :func:`local_sensitivity`, :func:`sobol_indices`.
 - Several profiles of one surface: :func:`by_surface`.
+- Error bars: every result carries ``crr_sem``, the standard error of each mean Crr
+  (MODEL.md "Energy audit and error bars"). The fits report standard errors; the
+  regressions (``weights="sem"``), :func:`misfit` and :func:`calibrate` can weigh the
+  profiles by it (off by default: see :func:`texture_regression` for why).
 
 The modules: :mod:`~rrm_fast.analysis.results` (opening a result, selecting and
 re-simulating a cell), :mod:`~rrm_fast.analysis.regression`,
@@ -23,15 +27,15 @@ re-simulating a cell), :mod:`~rrm_fast.analysis.regression`,
 """
 
 from .calibration import Calibration, axis_transform, calibrate, misfit
-from .measured import Correlation, align_measured, correlate
+from .measured import Correlation, align_measured, align_sem, correlate
 from .regression import (MPD_ONLY, MPD_RSK_SLOPE, Regression, regress, texture_regression,
                          variance_explained)
 from .results import (SIMULATE_PARAMETERS, cell_parameters, format_value, is_numeric,
                       open_result, parameter_dims, profile_heights, scalar, select_cell,
-                      simulate_cell, status_counts)
+                      sem_variable, simulate_cell, status_counts)
 from .sensitivity import (MissingDependencyError, Sensitivity, local_sensitivity,
                           sobol_indices, sobol_points)
-from .surfaces import by_surface, surface_labels
+from .surfaces import by_surface, surface_labels, surface_sem
 
 __all__ = [
     "MPD_ONLY", "MPD_RSK_SLOPE", "SIMULATE_PARAMETERS", "Regression", "Correlation",
@@ -41,5 +45,5 @@ __all__ = [
     "local_sensitivity", "sobol_points", "sobol_indices", "by_surface", "status_counts",
     # helpers the plots and the report share
     "is_numeric", "scalar", "format_value", "surface_labels", "align_measured",
-    "axis_transform",
+    "axis_transform", "sem_variable", "surface_sem", "align_sem",
 ]

@@ -14,7 +14,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import RRMError
-from .measured import align_measured
+from .measured import align_measured, align_sem
 from .results import (cell_parameters, format_value, is_numeric, profile_heights, scalar,
                       select_cell)
 from .surfaces import surface_labels
@@ -22,13 +22,17 @@ from .surfaces import surface_labels
 __all__ = ["Calibration", "misfit", "calibrate", "axis_transform"]
 
 _MISFITS = ("rmse", "rel", "log")
+_WEIGHTS = (None, "sem")
 
 
-def _misfit_values(model, measured, kind, axis=-1):
+def _misfit_values(model, measured, kind, axis=-1, sem=None):
     """Misfit along ``axis``: rmse [units of y], rel [1] or log [1]; NaN model -> NaN.
 
     The one definition of the misfit: :func:`misfit` applies it at the grid's cells and
-    the optimiser of :func:`calibrate` between them.
+    the optimiser of :func:`calibrate` between them. With ``sem`` (the model's standard
+    errors, like ``model``) each error is weighted by 1 / sigma^2, sigma the standard
+    error of that error (sem for rmse, sem / |measured| for rel, sem / |model| for log),
+    and the mean is the weighted one; a NaN or zero sem gives NaN.
     """
     if kind == "rmse":
         err = model - measured
@@ -40,10 +44,17 @@ def _misfit_values(model, measured, kind, axis=-1):
                            np.inf)
     else:
         raise RRMError(f"misfit = {kind!r} is not one of {', '.join(map(repr, _MISFITS))}.")
-    return np.sqrt(np.mean(err ** 2, axis=axis))
+    if sem is None:
+        return np.sqrt(np.mean(err ** 2, axis=axis))
+    scale = {"rmse": 1.0, "rel": np.abs(measured), "log": np.abs(model)}[kind]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sigma = np.asarray(sem, dtype=float) / scale
+        w = np.where(np.isfinite(sigma) & (sigma > 0), 1.0 / sigma ** 2, np.nan)
+        return np.sqrt(np.sum(w * err ** 2, axis=axis) / np.sum(w, axis=axis))
 
 
-def misfit(ds, measured, *, var="crr", by=None, kind="rmse", sel=None) -> xr.DataArray:
+def misfit(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
+           weights=None) -> xr.DataArray:
     """Misfit between model and measured values at every cell of the grid.
 
     Parameters
@@ -58,6 +69,15 @@ def misfit(ds, measured, *, var="crr", by=None, kind="rmse", sel=None) -> xr.Dat
         with a model value <= 0 then has an infinite misfit.
     sel : dict, optional
         A cell (or some dims) to select first.
+    weights : {None, "sem"}
+        ``"sem"``: weigh each profile's (or surface's) error by the inverse square of
+        its standard error, taken from the model's ``crr_sem`` (per surface, the error of
+        the mean over its profiles) and carried through the misfit (sem for rmse,
+        sem / measured for rel, sem / model for log), and take the weighted mean
+        sqrt(sum w e^2 / sum w). The misfit keeps its units; only the relative weights
+        of the profiles change, so a cell is not favoured for being noisy as a sum of
+        (e / sem)^2 would favour it. A NaN crr_sem (a profile too short for an error
+        bar) makes the cell's misfit NaN. None (default): every profile alike.
 
     Returns
     -------
@@ -65,14 +85,25 @@ def misfit(ds, measured, *, var="crr", by=None, kind="rmse", sel=None) -> xr.Dat
         ``misfit`` over the grid's dims. A cell with any NaN (wedge-locked, failed) has
         misfit NaN.
     """
-    model, meas, by = align_measured(select_cell(ds, sel), measured, var, by)
-    return _misfit_grid(model, meas, by, kind)
+    ds = select_cell(ds, sel)
+    model, meas, by = align_measured(ds, measured, var, by)
+    return _misfit_grid(model, meas, by, kind, _weights_sem(ds, model, var, weights))
 
 
-def _misfit_grid(model, meas, by, kind):
+def _weights_sem(ds, model, var, weights):
+    """The standard errors a ``weights`` option asks for, aligned like ``model``."""
+    if weights not in _WEIGHTS:
+        raise RRMError(f"weights = {weights!r}: use None or 'sem'.")
+    return align_sem(ds, model, var, required=True) if weights == "sem" else None
+
+
+def _misfit_grid(model, meas, by, kind, sem=None):
     """:func:`misfit` of values already aligned (:func:`calibrate` keeps them to refine)."""
-    return xr.apply_ufunc(lambda m, d: _misfit_values(m, d, kind), model, meas,
-                          input_core_dims=[[by], [by]]).rename("misfit")
+    if sem is None:
+        return xr.apply_ufunc(lambda m, d: _misfit_values(m, d, kind), model, meas,
+                              input_core_dims=[[by], [by]]).rename("misfit")
+    return xr.apply_ufunc(lambda m, d, e: _misfit_values(m, d, kind, sem=e), model, meas,
+                          sem, input_core_dims=[[by], [by], [by]]).rename("misfit")
 
 
 def axis_transform(values) -> str:
@@ -136,6 +167,15 @@ class Calibration:
     measured : xarray.DataArray
     method : str
         How the optimum was found.
+    by : str
+        ``profile`` or ``surface``.
+    fixed : dict
+        The dims held fixed (``sel``).
+    weights : str or None
+        The misfit's weighting (``"sem"`` or None).
+    model_sem : xarray.DataArray or None
+        Standard errors of the model values at the best grid cell (``crr_sem``; per
+        surface, of the mean), over ``by``; None when the result has none.
     """
 
     parameters: tuple
@@ -151,6 +191,8 @@ class Calibration:
     method: str
     by: str = "profile"
     fixed: dict = field(default_factory=dict)
+    weights: str | None = None
+    model_sem: xr.DataArray | None = None
 
     @property
     def best(self) -> dict:
@@ -159,7 +201,8 @@ class Calibration:
 
     def __repr__(self):
         lines = [f"Calibration on {self.measured.sizes[self.by]} {self.by}s, misfit "
-                 f"{self.kind!r}, {self.misfit.size} cells; {self.method}"]
+                 f"{self.kind!r}" + (" weighted by 1/sem^2" if self.weights else "")
+                 + f", {self.misfit.size} cells; {self.method}"]
         if self.fixed:
             lines.append("  fixed: " + ", ".join(f"{k}={format_value(v)}"
                                                  for k, v in self.fixed.items()))
@@ -170,15 +213,19 @@ class Calibration:
                          f"{format_value(opt) if opt is not None else '-':>12}")
         opt = f"{self.optimum_misfit:.4g}" if self.optimum_misfit is not None else "-"
         lines.append(f"  {'misfit':>12} {self.grid_misfit:12.4g} {opt:>12}")
-        lines.append(f"  {self.by:>12} {'measured':>12} {'model':>12}")
-        for k, m, v in zip(self.measured[self.by].values, self.measured.values,
-                           self.model.values):
-            lines.append(f"  {str(k):>12} {m:12.4g} {v:12.4g}")
+        sem = self.model_sem
+        lines.append(f"  {self.by:>12} {'measured':>12} {'model':>12}"
+                     + (f" {'sem (grid)':>10}" if sem is not None else ""))
+        sems = sem.values if sem is not None else [None] * self.model.size
+        for k, m, v, e in zip(self.measured[self.by].values, self.measured.values,
+                              self.model.values, sems):
+            lines.append(f"  {str(k):>12} {m:12.4g} {v:12.4g}"
+                         + (f" {e:10.2g}" if e is not None else ""))
         return "\n".join(lines)
 
 
 def calibrate(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
-              refine="interp", maxiter=400) -> Calibration:
+              refine="interp", maxiter=400, weights=None) -> Calibration:
     """Find the parameters whose model values best fit measured ones.
 
     First the best cell of the grid (least misfit), then, with ``refine``, a refined
@@ -206,10 +253,17 @@ def calibrate(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
         interpolated: the grid value is kept.
     maxiter : int
         Iterations of the optimiser (Nelder-Mead with bounds).
+    weights : {None, "sem"}
+        Weigh the profiles by their standard errors, as :func:`misfit` does. The
+        refinement keeps the standard errors of the best grid cell: they change slowly
+        with the parameters, and letting them move would steer the optimiser towards
+        parameters where the model is noisier instead of closer.
 
     Returns
     -------
     Calibration
+        With ``model_sem``, the model's standard errors at the best grid cell, whenever
+        the result carries ``crr_sem``.
     """
     from scipy import optimize
 
@@ -218,14 +272,19 @@ def calibrate(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
     if refine not in ("interp", "simulate", None):
         raise RRMError(f"refine = {refine!r}: use 'interp', 'simulate' or None.")
     model, meas, by = align_measured(ds, measured, var, by)
-    mis = _misfit_grid(model, meas, by, kind)
+    sem = _weights_sem(ds, model, var, weights)
+    mis = _misfit_grid(model, meas, by, kind, sem)
     values = np.where(np.isfinite(mis.values), mis.values, np.inf)
     if not np.isfinite(values).any():
         raise RRMError("every cell has an undefined misfit (NaN Crr, or Crr <= 0 with "
-                       "misfit 'log'): widen the grid or use misfit='rmse'.")
+                       "misfit 'log'" + (", or a NaN crr_sem with weights='sem'"
+                                         if weights else "")
+                       + "): widen the grid or use misfit='rmse'.")
     idx = np.unravel_index(int(np.argmin(values)), values.shape)
     best_cell = {d: i for d, i in zip(mis.dims, idx)}
     grid_model = model.isel(best_cell)
+    reported_sem = sem if sem is not None else align_sem(ds, model, var)
+    grid_sem = reported_sem.isel(best_cell) if reported_sem is not None else None
     points_mode = "point" in mis.dims
     grid_best = {}
     for d, i in best_cell.items():
@@ -261,7 +320,8 @@ def calibrate(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
         def objective(u):
             t = lo + u * (hi - lo)
             m = predict(t)
-            f = _misfit_values(m, meas.values, kind)
+            f = _misfit_values(m, meas.values, kind,
+                               sem=grid_sem.values if sem is not None else None)
             return float(f) if np.isfinite(f) else 1e300
 
         span = np.where(hi > lo, hi - lo, 1.0)
@@ -283,7 +343,7 @@ def calibrate(ds, measured, *, var="crr", by=None, kind="rmse", sel=None,
                        grid_best=grid_best, grid_misfit=grid_misfit, optimum=optimum,
                        optimum_misfit=optimum_misfit, model=best_model,
                        grid_model=grid_model, measured=meas, method=method, by=by,
-                       fixed=fixed)
+                       fixed=fixed, weights=weights, model_sem=grid_sem)
 
 
 def _simplex(u0):

@@ -14,10 +14,10 @@ import xarray as xr
 
 from ..errors import RRMError
 from .regression import regress
-from .results import select_cell
-from .surfaces import surface_labels
+from .results import select_cell, sem_variable
+from .surfaces import surface_labels, surface_sem
 
-__all__ = ["Correlation", "align_measured", "correlate"]
+__all__ = ["Correlation", "align_measured", "align_sem", "correlate"]
 
 
 def _as_mapping(measured) -> dict:
@@ -93,6 +93,38 @@ def align_measured(ds, measured, var, by):
     return model, measured_da, by
 
 
+def align_sem(ds, model, var="crr", *, required=False):
+    """The standard errors of model values that :func:`align_measured` aligned.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        The result the model values come from (already reduced to the same cells).
+    model : xarray.DataArray
+        The aligned model values, over ``profile`` or ``surface``.
+    var : str
+        The model variable; its error is ``{var}_sem`` (``crr_sem``).
+    required : bool
+        Raise if the result has no usable standard error.
+
+    Returns
+    -------
+    xarray.DataArray or None
+        Over the same labels and dims as ``model`` [units of ``var``]; for surfaces the
+        error of the mean over the surface's profiles (:func:`surface_sem`). None when
+        the result carries no error (or only NaN) and ``required`` is False.
+    """
+    sem = sem_variable(ds, var, required=required) if isinstance(ds, xr.Dataset) else None
+    if sem is None:
+        return None
+    profiles = [str(p) for p in sem["profile"].values]
+    sem = sem.assign_coords(profile=profiles)
+    by = "surface" if "surface" in model.dims else "profile"
+    if by == "surface":
+        sem = surface_sem(sem, surface_labels(ds))
+    return sem.sel({by: model[by].values}).broadcast_like(model).transpose(*model.dims)
+
+
 @dataclass(frozen=True, repr=False)
 class Correlation:
     """Model values against measured ones (the paper's Figure 5: Crr_RRM vs Crr_WS).
@@ -111,6 +143,9 @@ class Correlation:
         mean(model) / mean(measured) [1].
     spearman : xarray.DataArray
         Rank correlation [1].
+    model_sem : xarray.DataArray or None
+        Standard errors of the model values (``crr_sem``; per surface, of the mean over
+        its profiles), like ``model``; None when the result has none.
     """
 
     by: str
@@ -122,6 +157,7 @@ class Correlation:
     intercept: xr.DataArray
     ratio: xr.DataArray
     spearman: xr.DataArray
+    model_sem: xr.DataArray | None = None
 
     def __repr__(self):
         n = self.measured.sizes[self.by]
@@ -131,10 +167,14 @@ class Correlation:
                      f"Spearman = {float(self.spearman):.4f}",
                      f"  model = {float(self.intercept):.4g} + {float(self.slope):.4g} "
                      f"* measured; mean model / mean measured = {float(self.ratio):.3g}",
-                     f"  {self.by:>10} {'measured':>12} {'model':>12}"]
-            for k, m, v in zip(self.measured[self.by].values, self.measured.values,
-                               self.model.values):
-                lines.append(f"  {str(k):>10} {m:12.4g} {v:12.4g}")
+                     f"  {self.by:>10} {'measured':>12} {'model':>12}"
+                     + (f" {'model sem':>10}" if self.model_sem is not None else "")]
+            sems = (self.model_sem.values if self.model_sem is not None
+                    else [None] * self.model.size)
+            for k, m, v, e in zip(self.measured[self.by].values, self.measured.values,
+                                  self.model.values, sems):
+                lines.append(f"  {str(k):>10} {m:12.4g} {v:12.4g}"
+                             + (f" {e:10.2g}" if e is not None else ""))
             return "\n".join(lines)
         r2 = self.r2.values
         return (f"Correlation of model with measured values over {n} {self.by}s, "
@@ -182,7 +222,9 @@ def correlate(ds, measured, *, var="crr", by=None, sel=None) -> Correlation:
                          vectorize=True)
     ratio = model.mean(by) / meas.mean(by)
     return Correlation(by=by, model=model, measured=meas, r=r, r2=fit.r2,
-                       slope=fit.slope, intercept=fit.intercept, ratio=ratio, spearman=rho)
+                       slope=fit.slope, intercept=fit.intercept, ratio=ratio, spearman=rho,
+                       model_sem=align_sem(ds, model, var) if isinstance(ds, xr.Dataset)
+                       else None)
 
 
 def _pearson(a, b):

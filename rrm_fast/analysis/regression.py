@@ -13,7 +13,7 @@ import numpy as np
 import xarray as xr
 
 from ..errors import RRMError
-from .results import format_value, select_cell
+from .results import format_value, select_cell, sem_variable
 
 __all__ = ["MPD_ONLY", "MPD_RSK_SLOPE", "Regression", "regress", "texture_regression",
            "variance_explained"]
@@ -22,30 +22,64 @@ MPD_ONLY = ("mpd",)
 MPD_RSK_SLOPE = ("mpd", "rsk", "rms_slope")
 
 
-def _ols(y, X):
+def _ols(y, X, sigma=None):
     """Least squares of y (n,) on [1, X] (n, p), skipping non-finite rows.
 
+    With ``sigma`` (n,), the standard errors of y, weighted least squares with weights
+    1 / sigma^2; rows whose sigma is not finite and > 0 are skipped too.
+
     Returns coef (p + 1,) with the intercept first, r2, adj_r2, fitted (n,), residuals
-    (n,), n_used. Too few finite rows give NaN.
+    (n,), n_used, coef_se (p + 1,) and chi2_red. Too few finite rows give NaN.
+    R^2 is the weighted one, 1 - sum w r^2 / sum w (y - mean_w y)^2, with weights (and
+    the plain one without). The standard errors are the usual scaled ones,
+    sqrt(diag((A^T W A)^-1) s^2), s^2 = sum w r^2 / (n - p - 1): they hold whether or
+    not sigma accounts for all the scatter. chi2_red is that s^2 with weights, the sum of
+    squared residuals in units of sigma per degree of freedom (~1 when sigma explains
+    the scatter); NaN without weights.
     """
     y = np.asarray(y, dtype=np.float64)
     X = np.asarray(X, dtype=np.float64).reshape(y.shape[0], -1)
     p = X.shape[1]
     ok = np.isfinite(y) & np.isfinite(X).all(axis=1)
+    if sigma is not None:
+        sigma = np.broadcast_to(np.asarray(sigma, dtype=np.float64), y.shape)
+        with np.errstate(invalid="ignore"):
+            ok &= np.isfinite(sigma) & (sigma > 0)
     n = int(ok.sum())
     coef = np.full(p + 1, np.nan)
     fitted = np.full(y.shape, np.nan)
     if n < p + 1:
-        return coef, np.nan, np.nan, fitted, fitted.copy(), float(n)
+        return (coef, np.nan, np.nan, fitted, fitted.copy(), float(n), coef.copy(),
+                np.nan)
     A = np.column_stack([np.ones(n), X[ok]])
-    coef, *_ = np.linalg.lstsq(A, y[ok], rcond=None)
+    if sigma is None:
+        w = np.ones(n)
+        coef, *_ = np.linalg.lstsq(A, y[ok], rcond=None)
+    else:
+        w = 1.0 / sigma[ok] ** 2
+        root = np.sqrt(w)
+        coef, *_ = np.linalg.lstsq(A * root[:, None], y[ok] * root, rcond=None)
     fitted[ok] = A @ coef
     residuals = y - fitted
-    ss_res = float(np.sum(residuals[ok] ** 2))
-    ss_tot = float(np.sum((y[ok] - y[ok].mean()) ** 2))
+    if sigma is None:  # the unweighted sums exactly as before weights existed
+        ss_res = float(np.sum(residuals[ok] ** 2))
+        ss_tot = float(np.sum((y[ok] - y[ok].mean()) ** 2))
+    else:
+        ss_res = float(np.sum(w * residuals[ok] ** 2))
+        y_mean = float(np.sum(w * y[ok]) / np.sum(w))
+        ss_tot = float(np.sum(w * (y[ok] - y_mean) ** 2))
     r2 = 1.0 - ss_res / ss_tot if ss_tot > 0.0 else np.nan
-    adj = 1.0 - (1.0 - r2) * (n - 1) / (n - p - 1) if n - p - 1 > 0 else np.nan
-    return coef, r2, adj, fitted, residuals, float(n)
+    dof = n - p - 1
+    adj = 1.0 - (1.0 - r2) * (n - 1) / dof if dof > 0 else np.nan
+    coef_se = np.full(p + 1, np.nan)
+    chi2_red = np.nan
+    if dof > 0:
+        s2 = ss_res / dof
+        cov = np.linalg.pinv(A.T @ (A * w[:, None])) * s2
+        coef_se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        if sigma is not None:
+            chi2_red = s2
+    return coef, r2, adj, fitted, residuals, float(n), coef_se, chi2_red
 
 
 @dataclass(frozen=True, repr=False)
@@ -72,6 +106,15 @@ class Regression:
         Over the sample dim (``profile`` or ``surface``).
     dim : str
         The sample dim.
+    intercept_se, coef_se : xarray.DataArray
+        Standard errors of the intercept and of the slopes (over ``term``), from the
+        scatter of the residuals [units of ``intercept``, ``coef``].
+    weighted : bool
+        Whether the fit is weighted by 1 / sigma^2 (``weights="sem"``).
+    chi2_red : xarray.DataArray
+        Weighted fits: sum of (residual / sigma)^2 per degree of freedom [1]; about 1
+        when the standard errors of y explain the scatter, much more when the scatter
+        is systematic (texture a measure does not capture). NaN for unweighted fits.
     """
 
     response: str
@@ -84,28 +127,42 @@ class Regression:
     fitted: xr.DataArray
     residuals: xr.DataArray
     dim: str = "profile"
+    intercept_se: xr.DataArray | None = None
+    coef_se: xr.DataArray | None = None
+    weighted: bool = False
+    chi2_red: xr.DataArray | None = None
 
     @property
     def slope(self) -> xr.DataArray:
         """Coefficient of the first term (the slope of a one-term fit)."""
         return self.coef.sel(term=self.terms[0], drop=True)
 
+    @property
+    def slope_se(self) -> xr.DataArray:
+        """Standard error of :attr:`slope`."""
+        return self.coef_se.sel(term=self.terms[0], drop=True)
+
     def to_dataset(self) -> xr.Dataset:
         """All fields as one Dataset."""
         return xr.Dataset({"intercept": self.intercept, "coef": self.coef, "r2": self.r2,
                            "adj_r2": self.adj_r2, "n": self.n, "fitted": self.fitted,
-                           "residuals": self.residuals})
+                           "residuals": self.residuals, "intercept_se": self.intercept_se,
+                           "coef_se": self.coef_se, "chi2_red": self.chi2_red})
 
     def __repr__(self):
         head = (f"Regression of {self.response} on {' + '.join(self.terms)} "
-                f"over {self.dim}")
+                f"over {self.dim}" + (", weighted by 1/sem^2" if self.weighted else ""))
         if self.r2.ndim == 0:
             eq = f"{self.response} = {float(self.intercept):.4g}" + "".join(
                 f" {'+' if float(c) >= 0 else '-'} {abs(float(c)):.4g} {t}"
                 for t, c in zip(self.terms, self.coef.values))
-            return (f"{head} (n = {int(self.n)})\n  {eq}\n"
-                    f"  R^2 = {float(self.r2):.4f}, adjusted R^2 = {float(self.adj_r2):.4f}\n"
-                    f"  residuals: " + ", ".join(
+            se = "standard errors: intercept {:.2g}".format(float(self.intercept_se)) + \
+                "".join(f", {t} {float(e):.2g}" for t, e in zip(self.terms,
+                                                               self.coef_se.values))
+            chi2 = (f", chi^2/dof = {float(self.chi2_red):.3g}" if self.weighted else "")
+            return (f"{head} (n = {int(self.n)})\n  {eq}\n  {se}\n"
+                    f"  R^2 = {float(self.r2):.4f}, adjusted R^2 = {float(self.adj_r2):.4f}"
+                    f"{chi2}\n  residuals: " + ", ".join(
                         f"{k}={v:+.3g}" for k, v in zip(
                             self.residuals[self.dim].values, self.residuals.values)))
         r2 = self.r2.values
@@ -120,8 +177,8 @@ class Regression:
         return "\n".join(lines)
 
 
-def regress(y, predictors, *, dim="profile", response=None) -> Regression:
-    """Ordinary least squares of ``y`` on several predictors along ``dim``.
+def regress(y, predictors, *, dim="profile", response=None, sigma=None) -> Regression:
+    """Least squares of ``y`` on several predictors along ``dim``, optionally weighted.
 
     Parameters
     ----------
@@ -133,10 +190,17 @@ def regress(y, predictors, *, dim="profile", response=None) -> Regression:
         The sample dimension.
     response : str, optional
         Name of y in the repr; default ``y.name``.
+    sigma : xarray.DataArray, optional
+        Standard errors of y (broadcastable to it) [units of y]: weighted least squares
+        with weights 1 / sigma^2. Points whose sigma is NaN or <= 0 are left out, as
+        non-finite y are (``n`` counts the points used). None (default): ordinary least
+        squares, with the same numbers as before the option existed.
 
     Returns
     -------
     Regression
+        With the standard errors of the coefficients; weighted fits also carry
+        ``chi2_red``.
     """
     if dim not in y.dims:
         raise RRMError(f"y has no dimension {dim!r} (dims: {', '.join(y.dims)}).")
@@ -150,22 +214,31 @@ def regress(y, predictors, *, dim="profile", response=None) -> Regression:
         if d not in (dim, "term") and d not in y.dims:
             raise RRMError(f"predictor dimension {d!r} is not in y.")
     y = y.astype(float)
+    weighted = sigma is not None
+    if weighted:
+        sigma = xr.DataArray(sigma).astype(float).broadcast_like(y)
+        if dim not in sigma.dims:
+            raise RRMError(f"sigma has no dimension {dim!r} (dims: {', '.join(sigma.dims)}).")
+    else:
+        sigma = xr.full_like(y, np.nan)  # a placeholder apply_ufunc can broadcast
 
-    def fit(yv, Xv):
-        coef, r2, adj, fitted, resid, n = _ols(yv, Xv)
-        return coef[0], coef[1:], r2, adj, n, fitted, resid
+    def fit(yv, Xv, sv):
+        coef, r2, adj, fitted, resid, n, se, chi2 = _ols(yv, Xv, sv if weighted else None)
+        return coef[0], coef[1:], r2, adj, n, fitted, resid, se[0], se[1:], chi2
 
     out = xr.apply_ufunc(
-        fit, y, X,
-        input_core_dims=[[dim], [dim, "term"]],
-        output_core_dims=[[], ["term"], [], [], [], [dim], [dim]],
+        fit, y, X, sigma,
+        input_core_dims=[[dim], [dim, "term"], [dim]],
+        output_core_dims=[[], ["term"], [], [], [], [dim], [dim], [], ["term"], []],
         vectorize=True,
     )
-    intercept, coef, r2, adj, n, fitted, resid = out
+    intercept, coef, r2, adj, n, fitted, resid, intercept_se, coef_se, chi2 = out
     coef = coef.assign_coords(term=list(names))
+    coef_se = coef_se.assign_coords(term=list(names))
     return Regression(response=response or (y.name or "y"), terms=names,
                       intercept=intercept, coef=coef, r2=r2, adj_r2=adj, n=n,
-                      fitted=fitted, residuals=resid, dim=dim)
+                      fitted=fitted, residuals=resid, dim=dim, intercept_se=intercept_se,
+                      coef_se=coef_se, weighted=weighted, chi2_red=chi2)
 
 
 def _measure(ds, name):
@@ -175,7 +248,8 @@ def _measure(ds, name):
     return ds[name]
 
 
-def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None) -> Regression:
+def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None,
+                       weights=None) -> Regression:
     """Regression of Crr on texture measures across profiles (the paper's Figures 6-7).
 
     Parameters
@@ -190,6 +264,19 @@ def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None) -> Regress
     sel : dict, optional
         A cell to select first (see :func:`select_cell`); unselected dims give one fit
         per cell.
+    weights : {None, "sem"}
+        ``"sem"``: weighted least squares with weights 1 / crr_sem^2 (``{var}_sem``),
+        profiles without an error bar (NaN) left out. Off by default, because crr_sem
+        is the wrong yardstick for this fit in most results: it measures only how far a
+        finite profile's mean Crr is from the long-profile one, while the scatter of
+        Crr about a texture regression is mostly systematic (the texture the measures
+        do not capture). Weighting then hands the fit to the profiles whose Crr
+        fluctuates least (the smooth ones, and long scans) instead of treating the
+        surfaces alike, and for ``rolling`` crr_sem overstates the error (MODEL.md).
+        ``chi2_red`` of a weighted fit says which case holds: near 1 the scatter is
+        noise and the weights are right (several profiles of one surface, short
+        profiles, differing lengths); far above 1 keep the unweighted fit and read
+        crr_sem as error bars (see sweeps/energy/results.md for numbers).
 
     Returns
     -------
@@ -198,18 +285,22 @@ def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None) -> Regress
     ds = select_cell(ds, sel)
     if var not in ds:
         raise RRMError(f"variable {var!r} is not in the result.")
+    if weights not in (None, "sem"):
+        raise RRMError(f"weights = {weights!r}: use None or 'sem'.")
     preds = {m: _measure(ds, m) for m in measures}
-    return regress(ds[var], preds, dim="profile", response=var)
+    sigma = sem_variable(ds, var, required=True) if weights == "sem" else None
+    return regress(ds[var], preds, dim="profile", response=var, sigma=sigma)
 
 
 def variance_explained(ds, *, var="crr", sel=None,
-                       models=(MPD_ONLY, MPD_RSK_SLOPE)) -> xr.Dataset:
+                       models=(MPD_ONLY, MPD_RSK_SLOPE), weights=None) -> xr.Dataset:
     """R^2 and adjusted R^2 of several texture models, over the grid.
 
     Returns a Dataset with ``r2`` and ``adj_r2`` over a ``model`` dim whose labels are the
-    terms joined by ``+`` (``"mpd"``, ``"mpd+rsk+rms_slope"``).
+    terms joined by ``+`` (``"mpd"``, ``"mpd+rsk+rms_slope"``). ``weights`` as for
+    :func:`texture_regression` (weighted R^2).
     """
-    fits = [texture_regression(ds, m, var=var, sel=sel) for m in models]
+    fits = [texture_regression(ds, m, var=var, sel=sel, weights=weights) for m in models]
     label = xr.DataArray(["+".join(m) for m in models], dims="model", name="model")
     return xr.Dataset({"r2": xr.concat([f.r2 for f in fits], dim=label),
                        "adj_r2": xr.concat([f.adj_r2 for f in fits], dim=label)})

@@ -20,7 +20,7 @@ from ..errors import RRMError
 
 __all__ = ["SIMULATE_PARAMETERS", "open_result", "parameter_dims", "is_numeric",
            "select_cell", "scalar", "format_value", "cell_parameters", "profile_heights",
-           "simulate_cell", "status_counts"]
+           "simulate_cell", "status_counts", "sem_variable"]
 
 # The keyword arguments of rrm_fast.simulate a result file carries as coordinates, as
 # they stood before rrm_fast.params declared them; used only when it does not.
@@ -277,6 +277,47 @@ def simulate_cell(ds, profile, sel: dict | None = None, *, timeseries=False, **o
     z, dx = profile_heights(ds, profile)
     kwargs = cell_parameters(ds, sel, **overrides)
     return simulate(z, dx, timeseries=timeseries, **kwargs)
+
+
+def sem_variable(ds, var="crr", *, required=False):
+    """The standard error of the mean of ``var`` that a result carries, or None.
+
+    A sweep result (and :func:`rrm_fast.simulate`) carries ``crr_sem``, the batch-means
+    standard error of the mean Crr (MODEL.md "Energy audit and error bars"); another
+    variable ``v`` may carry ``v_sem``. Results written before the energy audit have
+    none, and a profile too short for two blocks has NaN.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep result, or any Dataset with ``var``.
+    var : str
+        The variable whose error is wanted, default ``crr``.
+    required : bool
+        Raise instead of returning None when the result has no usable error.
+
+    Returns
+    -------
+    xarray.DataArray or None
+        ``{var}_sem`` [units of ``var``], or None if the Dataset has no such variable or
+        it is NaN everywhere.
+
+    Raises
+    ------
+    RRMError
+        With ``required=True``, if there is no usable standard error.
+    """
+    name = f"{var}_sem"
+    sem = ds[name] if isinstance(ds, xr.Dataset) and name in ds else None
+    if sem is not None and not np.isfinite(np.asarray(sem.values, dtype=float)).any():
+        sem = None
+    if sem is None and required:
+        raise RRMError(f"weights = 'sem' needs the standard error {name} of {var} in the "
+                       f"result, and it {'is NaN everywhere' if name in ds else 'is missing'}"
+                       ": results of rrm_fast >= the energy audit carry crr_sem for "
+                       "profiles of at least two blocks of n_warm steps after the warm-up; "
+                       "rerun the sweep (longer profiles) or leave weights=None.")
+    return sem
 
 
 def status_counts(ds) -> xr.Dataset:

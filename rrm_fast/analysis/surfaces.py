@@ -10,8 +10,9 @@ import numpy as np
 import xarray as xr
 
 from ..errors import RRMError
+from .results import sem_variable
 
-__all__ = ["surface_labels", "by_surface"]
+__all__ = ["surface_labels", "surface_sem", "by_surface"]
 
 
 def surface_labels(ds) -> list[str] | None:
@@ -33,6 +34,31 @@ def surface_labels(ds) -> list[str] | None:
     return [str(s) for s in np.asarray(ds["profile_set"].values).ravel()]
 
 
+def surface_sem(sem, labels) -> xr.DataArray:
+    """Standard error of a surface's mean value from the standard errors of its profiles.
+
+    The profiles of a surface are independent simulations, so the error of their mean
+    is sqrt(sum sem_i^2) / n; one NaN makes the surface's NaN.
+
+    Parameters
+    ----------
+    sem : xarray.DataArray
+        Standard errors over ``profile`` (and any grid dims) [units of the variable].
+    labels : list of str
+        The surface of each profile (:func:`surface_labels`).
+
+    Returns
+    -------
+    xarray.DataArray
+        Over ``surface`` (sorted, as ``groupby`` orders it) and the grid's dims.
+    """
+    group = xr.DataArray(list(labels), dims="profile", name="surface")
+    sq = (sem ** 2).assign_coords(surface=group).groupby("surface")
+    count = xr.ones_like(sem).assign_coords(surface=group).groupby("surface").sum()
+    # skipna=False: a profile without an error bar leaves its surface without one
+    return np.sqrt(sq.sum(skipna=False)) / count
+
+
 def by_surface(ds, *, var="crr", measures=("mpd", "rsk", "rms_slope")) -> xr.Dataset:
     """Group the profiles of a result into surfaces (``profile_set``): mean and spread.
 
@@ -42,6 +68,10 @@ def by_surface(ds, *, var="crr", measures=("mpd", "rsk", "rms_slope")) -> xr.Dat
         Over ``surface`` (and the grid's dims): ``{var}_mean``, ``{var}_std`` (sample
         standard deviation over the surface's profiles, NaN for one profile),
         ``{var}_min``, ``{var}_max``, ``count``, and ``{m}_mean`` for each measure.
+        When the result carries ``{var}_sem`` (``crr_sem``), also ``{var}_mean_sem``,
+        the standard error of ``{var}_mean`` from the profiles' own errors
+        (:func:`surface_sem`): compare it with ``{var}_std / sqrt(count)`` to see whether
+        the profiles of a surface differ by more than their finite length explains.
     """
     labels = surface_labels(ds)
     if labels is None:
@@ -56,6 +86,9 @@ def by_surface(ds, *, var="crr", measures=("mpd", "rsk", "rms_slope")) -> xr.Dat
         "count": xr.DataArray(np.ones(len(labels)), dims="profile")
         .assign_coords(surface=group).groupby("surface").sum().astype(int),
     })
+    sem = sem_variable(ds, var)
+    if sem is not None:
+        out[f"{var}_mean_sem"] = surface_sem(sem, labels)
     for m in measures:
         if m in ds:
             out[f"{m}_mean"] = ds[m].assign_coords(surface=group).groupby("surface").mean()

@@ -41,6 +41,8 @@ def simulated(ws_fixed):
     C = np.array([5e3, 2e4])
     mu = np.array([0.0, 1e-3])
     crr = np.empty((3, 2, 2, 2))
+    sem = np.empty(crr.shape)
+    dissipation = np.empty(crr.shape)
     status = np.empty(crr.shape, dtype=np.int8)
     kw = rrm_fast.WS_CONE.kwargs()
     for i, z in enumerate(zs):
@@ -48,12 +50,15 @@ def simulated(ws_fixed):
             for b, c in enumerate(C):
                 out = rrm_fast.simulate(z, DX, **{**kw, "K": k, "C": c, "mu_loc": mu})
                 crr[i, a, b] = out["crr"].values
+                sem[i, a, b] = out["crr_sem"].values
+                dissipation[i, a, b] = out["crr_dissipation"].values
                 status[i, a, b] = out["status"].values
     m = [texture(z, DX) for z in zs]
     measures = {k: [t[k] for t in m] for k in m[0]}
     return layout(crr, {"K": K, "C": C, "mu_loc": mu}, names, measures, zs, DX,
                   sets=["A", "B", "B"], fixed={k: v for k, v in ws_fixed.items()
-                                                if k not in ("K", "C")}, status=status)
+                                                if k not in ("K", "C")}, status=status,
+                  sem=sem, dissipation=dissipation)
 
 
 @pytest.fixture

@@ -35,7 +35,8 @@ def texture(z, dx):
                 rms_slope=float(np.sqrt(np.mean(np.diff(z) ** 2)) / dx))
 
 
-def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, status=None):
+def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, status=None,
+           sem=None, dissipation=None):
     """A sweep result around a crr array over ``(profile, *coords)``, ``mu_loc`` last.
 
     An adapter to :func:`rrm_fast.sweep.store.build_dataset`, which wants a grid and the
@@ -62,6 +63,10 @@ def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, statu
         The fixed parameters (None: left to the model).
     status : array_like of int, optional
         Status flags like crr; default ok where crr is finite, wedge-locked elsewhere.
+    sem : array_like, optional
+        ``crr_sem`` like crr [1]; default 5 % of |crr| (an error bar on every cell).
+    dissipation : array_like, optional
+        ``crr_dissipation`` like crr [1]; default crr (energy-consistent).
 
     Returns
     -------
@@ -73,6 +78,8 @@ def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, statu
     if status is None:
         status = np.where(np.isfinite(crr), 0, 1).astype(np.int8)
     status = np.asarray(status, dtype=np.int8)
+    sem = 0.05 * np.abs(crr) if sem is None else np.broadcast_to(sem, crr.shape)
+    dissipation = crr if dissipation is None else np.asarray(dissipation, dtype=float)
     grid = Grid(profiles=[SweepProfile(Profile(z, dx, name=name), s)
                           for z, name, s in zip(zs, profiles, sets or profiles)],
                 axes=[Axis(a, {a: [float(v) for v in coords[a]]}) for a in axes],
@@ -83,6 +90,8 @@ def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, statu
         "cells": np.arange(n),
         "crr": crr.reshape(n, n_mu),
         "crr_std": np.abs(crr).reshape(n, n_mu) * 0.1,
+        "crr_sem": np.asarray(sem, dtype=float).reshape(n, n_mu),
+        "crr_dissipation": dissipation.reshape(n, n_mu),
         "locked_steps": (status == 1).astype(np.int64).reshape(n, n_mu) * 5,
         "status": status.reshape(n, n_mu),
         "crr_moment": np.zeros(n),

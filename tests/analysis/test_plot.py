@@ -4,7 +4,9 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+import matplotlib.container  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 from rrm_fast import plot  # noqa: E402
@@ -69,3 +71,48 @@ def test_unknown_profile_is_an_error(simulated):
 def test_crr_texture(planted, tmp_path, measure):
     plot.crr_texture(planted, measure, path=tmp_path / measure)
     written(tmp_path / measure)
+
+
+def error_bars(fig):
+    """The error-bar containers matplotlib keeps on the figure's axes."""
+    return [c for ax in fig.axes for c in ax.containers
+            if isinstance(c, matplotlib.container.ErrorbarContainer)]
+
+
+def draw_all(ds):
+    """The figures that plot model Crr against texture, parameters and measured values."""
+    measured = {p: 0.05 + 0.01 * i for i, p in enumerate(ds.profile.values)}
+    return [plot.crr_mpd(ds, {"K": 3e8, "C": 1e4}), plot.crr_texture(ds, "rsk"),
+            plot.crr_parameters(ds, {"mu_loc": 1e-3}), plot.crr_measured(ds, measured)]
+
+
+def test_error_bars_from_crr_sem(planted):
+    for fig in draw_all(planted):
+        bars = error_bars(fig)
+        assert bars, fig
+        # one standard error: the bar of the first point spans crr +- crr_sem
+        segments = bars[0].lines[2][0].get_segments()
+        lo, hi = segments[0][0][1], segments[0][1][1]
+        assert hi - lo > 0
+
+
+def test_crr_mpd_error_bars_are_crr_sem(planted):
+    fig = plot.crr_mpd(planted, {"K": 3e8, "C": 1e4, "mu_loc": 1e-3})
+    cell = planted.sel(K=3e8, C=1e4, mu_loc=1e-3, method="nearest")
+    segments = error_bars(fig)[0].lines[2][0].get_segments()
+    half = np.array([(s[1][1] - s[0][1]) / 2 for s in segments])
+    np.testing.assert_allclose(half, cell["crr_sem"].values, rtol=1e-12)
+
+
+def test_no_error_bars_without_crr_sem(planted):
+    nan = planted.copy()
+    nan["crr_sem"] = nan["crr_sem"] * np.nan
+    for ds in (planted.drop_vars("crr_sem"), nan):
+        for fig in draw_all(ds):
+            assert not error_bars(fig)
+
+
+def test_crr_series_shades_the_error_of_the_mean(simulated):
+    fig = plot.crr_series(simulated, "medium", {"K": 2e8, "C": 5e3, "mu_loc": 1e-3})
+    assert any("±" in t.get_text() or "pm" in t.get_text()
+               for t in fig.axes[0].get_legend().get_texts())
