@@ -24,3 +24,12 @@ class ConfigError(RRMError):
 
 class RRMWarning(UserWarning):
     """A result can be computed but may not be converged (e.g. a coarse contact window)."""
+
+
+class CleaningWarning(RRMWarning):
+    """A cleaning step changed a large share of a profile's samples (file, step and count named).
+
+    Raised as a warning, not an error: the profile is still made, but a step that touches
+    that many samples usually means wrong column units or a wrong threshold
+    (:data:`rrm_fast.profiles.clean.LOUD_FRACTION`).
+    """

@@ -3,23 +3,30 @@
 Everything here needs numpy and scipy only (xarray for NetCDF, SurfaceTopography for other
 instrument formats, both imported when used). SI units: heights and distances in metres.
 ``python -m rrm_fast.profiles FILE...`` prints the texture measures of profile files.
+Messages name options as the caller's interface does (:mod:`rrm_fast.profiles.naming`).
 """
 
-from rrm_fast.profiles.profile import CleaningStep, Profile
-from rrm_fast.profiles.clean import CleaningOptions
-from rrm_fast.profiles.io import captif_paths, load_profile
-from rrm_fast.profiles.texture import TextureMeasures, texture_measures
+from rrm_fast.errors import CleaningWarning
+from rrm_fast.profiles.profile import CLEANING_STEPS, CleaningStep, Profile
+from rrm_fast.profiles.clean import LOUD_FRACTION, CleaningOptions
+from rrm_fast.profiles.io import MAX_FILE_BYTES, captif_paths, load_profile
+from rrm_fast.profiles.texture import TextureMeasures, iso_spacing, texture_measures
 from rrm_fast.profiles.synth import chip_profile, sine_profile, square_profile, synthetic_profile
 from rrm_fast.profiles.surrogates import SURROGATES, SurrogateSpec, surrogate
 
 __all__ = [
     "Profile",
     "CleaningStep",
+    "CLEANING_STEPS",
     "CleaningOptions",
+    "CleaningWarning",
+    "LOUD_FRACTION",
     "load_profile",
+    "MAX_FILE_BYTES",
     "captif_paths",
     "texture_measures",
     "TextureMeasures",
+    "iso_spacing",
     "synthetic_profile",
     "sine_profile",
     "square_profile",

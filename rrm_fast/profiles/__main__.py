@@ -3,9 +3,12 @@
     python -m rrm_fast.profiles FILE... [--json] [cleaning options]
 
 (``python -m rrm_fast.texture`` is the same command.) Prints, per file, MPD (ISO 13473-1),
-its standard deviation and valid segments, ETD, Rq, Rsk, Rku and the RMS slope. Lengths on
-the command line and in the output are in millimetres. A file that cannot be read gets a
-one-line error (an ``error`` object with ``--json``) and the exit status is 1.
+its standard deviation and valid segments, the ISO interval used, ETD, Rq, Rsk, Rku and
+the RMS slope. Lengths on the command line and in the output are in millimetres; messages
+name the command-line flags (:mod:`rrm_fast.profiles.naming`). On stderr, one line each:
+``warning:`` for a cleaning step that touched more than 10 % of a file's samples,
+``error:`` for a file that cannot be read (exit status 1) or whose MPD is undefined because
+no ISO segment is valid (exit status 3; its other measures are still printed).
 """
 
 from __future__ import annotations
@@ -14,16 +17,31 @@ import argparse
 import json
 import math
 import sys
+import warnings
+from pathlib import Path
 
-from rrm_fast.errors import RRMError
-from rrm_fast.profiles.clean import CleaningOptions
-from rrm_fast.profiles.io import CAPTIF_PLATE_THRESHOLD, load_profile
+from rrm_fast.errors import RRMError, RRMWarning
+from rrm_fast.profiles import naming
+from rrm_fast.profiles.clean import LOUD_FRACTION, CleaningOptions
+from rrm_fast.profiles.io import CAPTIF_PLATE_THRESHOLD, MAX_FILE_BYTES, UNITS, load_profile
 from rrm_fast.profiles.texture import texture_measures
 
-__all__ = ["main", "build_parser", "measure_file", "cleaning_options"]
+__all__ = ["main", "build_parser", "measure_file", "cleaning_options", "EXIT_OK", "EXIT_FAILED",
+           "EXIT_USAGE", "EXIT_NO_MPD"]
 
 #: One millimetre [m]: the command line's length unit.
 MM = 1e-3
+
+#: Exit status: every file measured.
+EXIT_OK = 0
+#: Exit status: some file could not be read or measured.
+EXIT_FAILED = 1
+#: Exit status: a usage error (argparse).
+EXIT_USAGE = 2
+#: Exit status: every file was read, but some has no valid ISO segment (MPD undefined).
+EXIT_NO_MPD = 3
+
+_UNIT_CHOICES = [u for u in UNITS if u.isascii()]
 
 # The flags of every cleaning option, in the order of the chain. Each flag's dest is the
 # option's name and its default the option's default, so the parsed arguments are the
@@ -73,7 +91,15 @@ def build_parser() -> argparse.ArgumentParser:
             "does: sort, cut reference plates, interpolate dropouts, remove spikes, resample to a "
             "uniform spacing, detrend. Lengths on the command line are in mm."
         ),
-        epilog="Exit status: 0 if every file was measured, 1 if any failed, 2 for a usage error.",
+        epilog=(
+            f"Exit status: {EXIT_OK} if every file was measured; {EXIT_FAILED} if a file could not "
+            f"be read or measured (an 'error:' line on stderr); {EXIT_NO_MPD} if every file was "
+            "read but some has no valid ISO 13473-1 segment, so its MPD is undefined (its other "
+            "measures are printed, the reason is an 'error:' line, e.g. '0 of 0 segments valid: "
+            f"the profile is 20 mm long ...'); {EXIT_USAGE} for a usage error. A cleaning step "
+            f"that touches more than {100 * LOUD_FRACTION:g} %% of a file's samples prints a "
+            "'warning:' line and does not change the status."
+        ),
     )
     p.add_argument("files", nargs="+", metavar="FILE",
                    help="profile files: two-column text/CSV (x, z), CAPTIF .dat, .npy, NetCDF "
@@ -83,8 +109,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--format", dest="fmt", default=None,
                    choices=["text", "csv", "captif", "npy", "netcdf", "surfacetopography"],
                    help="file format (default: guessed from the suffix and contents)")
-    p.add_argument("--units", default="mm", choices=["m", "cm", "mm", "um", "nm"],
-                   help="length unit of both columns of text and .npy files (default: mm)")
+    p.add_argument("--units", default=None, choices=_UNIT_CHOICES,
+                   help="length unit of both columns (um is µm); --x-units and --z-units win over "
+                        "it. Default: the unit the header names (Distance_m, 'Profile [mm]', "
+                        "height_um, ...), else mm. A unit that contradicts the header is an error")
+    p.add_argument("--x-units", default=None, choices=_UNIT_CHOICES,
+                   help="length unit of the distance column (default: --units, the header, mm)")
+    p.add_argument("--z-units", default=None, choices=_UNIT_CHOICES,
+                   help="length unit of the height column (default: --units, the header, mm)")
+    p.add_argument("--max-bytes", type=float, default=MAX_FILE_BYTES, metavar="BYTES",
+                   help=f"refuse files larger than this before reading them (default "
+                        f"{MAX_FILE_BYTES} = 1 GiB); raise it for a profile that really is bigger")
     group = p.add_argument_group(
         "cleaning options", "the fields of rrm_fast.profiles.CleaningOptions, lengths in mm")
     defaults = CleaningOptions()
@@ -94,8 +129,10 @@ def build_parser() -> argparse.ArgumentParser:
         for flag, kwargs in flags:
             target.add_argument(flag, dest=name, default=getattr(defaults, name), **kwargs)
     iso = p.add_argument_group("MPD options", "the ISO 13473-1 chain of the mean profile depth")
-    iso.add_argument("--spacing", type=float, default=0.5, choices=[0.5, 1.0], metavar="MM",
-                     help="ISO resampling interval for MPD, 0.5 or 1.0 mm (default 0.5)")
+    iso.add_argument("--spacing", type=float, default=None, choices=[0.5, 1.0], metavar="MM",
+                     help="ISO resampling interval for MPD, 0.5 or 1.0 mm (default: chosen from "
+                          "the profile: 0.5 when its spacing is 0.5 mm or finer, 1.0 when it is "
+                          "at most 1 mm; the 'ISO mm' column says which was used)")
     iso.add_argument("--max-segment-dropout", type=float, default=0.1, metavar="FRACTION",
                      help="largest dropout ratio of a valid 100 mm segment (default 0.1)")
     iso.add_argument("--max-segment-spikes", type=float, default=0.05, metavar="FRACTION",
@@ -135,10 +172,14 @@ def measure_file(path, args) -> dict:
         The JSON record of the file.
     """
     options = cleaning_options(args)
-    profile = load_profile(path, options, fmt=args.fmt, units=args.units)
+    max_bytes = args.max_bytes
+    if isinstance(max_bytes, float) and max_bytes.is_integer():
+        max_bytes = int(max_bytes)
+    profile = load_profile(path, options, fmt=args.fmt, units=args.units, x_units=args.x_units,
+                           z_units=args.z_units, max_bytes=max_bytes)
     t = texture_measures(
         profile,
-        spacing=args.spacing * MM,
+        spacing=None if args.spacing is None else args.spacing * MM,
         spike_alpha=options.texture_spike_alpha,
         max_segment_dropout=args.max_segment_dropout,
         max_segment_spikes=args.max_segment_spikes,
@@ -153,6 +194,7 @@ def measure_file(path, args) -> dict:
         "rsk": _num(t.rsk),
         "rku": _num(t.rku),
         "rms_slope": _num(t.rms_slope),
+        "spacing_mm": _num(t.spacing / MM),
         "dx_mm": t.dx / MM,
         "length_mm": t.length / MM,
         "n_segments": t.n_segments,
@@ -162,29 +204,64 @@ def measure_file(path, args) -> dict:
         "msd_mm": [_num(v / MM) for v in t.msd],
         "band_wavelength_mm": [v / MM for v in t.band_wavelengths],
         "band_level_db": [_num(v) for v in t.band_levels],
+        "note": t.note,
+        "source": profile.source,
         "sha256": profile.sha256,
-        "cleaning": [{"step": s.name, "touched": s.touched, "detail": s.detail} for s in profile.report],
+        "cleaning_counts": profile.cleaning_counts,
+        "cleaning": [{"step": s.name, "touched": s.touched, "samples": s.samples, "detail": s.detail}
+                     for s in profile.report],
     }
 
 
 def main(argv=None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status (see ``--help``)."""
     args = build_parser().parse_args(argv)
-    records, failed = [], False
-    for path in args.files:
-        try:
-            records.append(measure_file(path, args))
-        except RRMError as exc:
-            failed = True
-            records.append({"file": str(path), "error": str(exc)})
-        except Exception as exc:  # a bug or an unexpected file: still one line, no traceback
-            failed = True
-            records.append({"file": str(path), "error": f"{type(exc).__name__}: {exc}"})
+    records = []
+    with naming.interface("cli"):
+        for path in args.files:
+            with warnings.catch_warnings(record=True) as caught:
+                warnings.simplefilter("always")
+                try:
+                    record = measure_file(path, args)
+                except RRMError as exc:
+                    record = {"file": str(path), "error": str(exc)}
+                except Exception as exc:  # a bug or an unexpected file: still one line, no traceback
+                    record = {"file": str(path), "error": f"{type(exc).__name__}: {exc}"}
+            record["warnings"] = [_warning_text(w) for w in caught]
+            records.append(record)
+    for r in records:
+        for w in r["warnings"]:
+            _say("warning", r["file"], w)
+        if "error" in r:
+            _say("error", r["file"], r["error"])
+        elif r["mpd_mm"] is None:
+            _say("error", r["file"], r["note"])
+        elif r["note"]:
+            _say("note", r["file"], r["note"])
     if args.json:
         print(json.dumps(records, indent=2, allow_nan=False))
     else:
         _print_table(records)
-    return 1 if failed else 0
+    if any("error" in r for r in records):
+        return EXIT_FAILED
+    if any(r["mpd_mm"] is None for r in records):
+        return EXIT_NO_MPD
+    return EXIT_OK
+
+
+def _warning_text(w) -> str:
+    text = str(w.message)
+    return text if issubclass(w.category, RRMWarning) else f"{w.category.__name__}: {text}"
+
+
+def _say(kind, file, message):
+    """One line on stderr: 'kind: file: message' (the file once, whitespace squashed)."""
+    msg = " ".join(str(message).split())
+    stem = f"{Path(file).stem}: "  # the profile's name, which texture messages start with
+    if msg.startswith(stem):
+        msg = msg[len(stem):]
+    where = "" if msg.startswith(str(file)) else f"{file}: "
+    print(f"{kind}: {where}{msg}", file=sys.stderr)
 
 
 def _num(v):
@@ -198,17 +275,16 @@ def _fmt(v, spec):
 
 
 def _print_table(records):
-    head = ("file", "MPD mm", "sd mm", "valid", "ETD mm", "Rq mm", "Rsk", "Rku", "RMS slope", "dx mm", "length mm", "dropout %")
+    head = ("file", "MPD mm", "sd mm", "valid", "ISO mm", "ETD mm", "Rq mm", "Rsk", "Rku",
+            "RMS slope", "dx mm", "length mm", "dropout %")
     rows = []
     for r in records:
         if "error" in r:
-            msg = r["error"]
-            where = "" if msg.startswith(r["file"]) else f"{r['file']}: "
-            print(f"error: {where}{msg}", file=sys.stderr)
-            continue
+            continue  # said on stderr
         rows.append((
             r["file"], _fmt(r["mpd_mm"], ".4f"), _fmt(r["mpd_std_mm"], ".4f"),
-            f"{r['valid_segments']}/{r['n_segments']}", _fmt(r["etd_mm"], ".4f"),
+            f"{r['valid_segments']}/{r['n_segments']}", _fmt(r["spacing_mm"], ".1f"),
+            _fmt(r["etd_mm"], ".4f"),
             _fmt(r["rq_mm"], ".4f"), _fmt(r["rsk"], ".3f"), _fmt(r["rku"], ".3f"),
             _fmt(r["rms_slope"], ".4f"), f"{r['dx_mm']:.4g}", f"{r['length_mm']:.1f}",
             f"{100 * r['dropout_fraction']:.2f}",

@@ -6,6 +6,14 @@ says how many points it touched. :func:`clean` chains them in the order of MODEL
 ("Inputs") and ISO 13473-1: sort, cut reference plates, interpolate dropouts, remove
 spikes (Annex E), resample to a uniform spacing, detrend by least squares. Which steps run,
 and with what thresholds, is a :class:`CleaningOptions`.
+
+Loud cleaning: a step that moves, merges, removes or replaces more than
+:data:`LOUD_FRACTION` (10 %) of the samples it is given raises a
+:class:`~rrm_fast.errors.CleaningWarning` naming the file, the step, the count and the
+likely fix (wrong column units, a wrong threshold). ``resample`` and ``detrend`` touch
+every sample by design and ``cut_range`` removes exactly what the user asked for, so
+they never warn (:data:`QUIET_STEPS`). The counts of every step are in
+:attr:`Profile.cleaning_counts <rrm_fast.profiles.Profile.cleaning_counts>`.
 """
 
 from __future__ import annotations
@@ -14,12 +22,14 @@ import dataclasses
 import difflib
 import math
 import numbers
+import warnings
 from collections.abc import Mapping
 
 import numpy as np
 
-from rrm_fast.errors import ProfileError
-from rrm_fast.profiles.profile import CleaningStep
+from rrm_fast.errors import CleaningWarning, ProfileError
+from rrm_fast.profiles import naming
+from rrm_fast.profiles.profile import CleaningStep, real_heights
 
 __all__ = [
     "CleaningOptions",
@@ -34,11 +44,26 @@ __all__ = [
     "despike",
     "resample_uniform",
     "detrend",
+    "loud_steps",
     "PLATE_BUFFER",
+    "LOUD_FRACTION",
+    "QUIET_STEPS",
 ]
 
 #: Distance kept clear of a reference plate's edge [m] (the CAPTIF instrument's 2 mm).
 PLATE_BUFFER = 2e-3
+
+#: A cleaning step that touches more than this fraction of the samples it is given warns
+#: (:class:`~rrm_fast.errors.CleaningWarning`) [1]. 10 % is ISO 13473-1's dropout limit of
+#: a valid segment; a sound laser scan stays below it (the bundled CAPTIF scans lose 5-7 %
+#: to dropouts and 5-6 % to their reference plates, which must stay quiet for a warning to
+#: mean something), while a misread file (wrong units, wrong threshold) touches far more.
+LOUD_FRACTION = 0.10
+
+#: Steps that never warn: they touch every sample by design (``resample``: the new grid,
+#: ``detrend``: the least-squares line) or remove exactly the range the user gave
+#: (``cut_range``).
+QUIET_STEPS = ("cut_range", "resample", "detrend")
 
 # Metadata of the options whose values are lengths [m] (a command line may take them in mm).
 _LENGTH = {"unit": "m"}
@@ -170,23 +195,24 @@ class CleaningOptions:
         rrm_fast.errors.ProfileError
             Naming the first bad option, its value and what is allowed.
         """
-        for name in ("sort", "cut_plates", "interpolate_dropouts", "despike", "resample", "detrend"):
-            v = getattr(self, name)
-            auto = name == "cut_plates" and v is None
-            _require(auto or isinstance(v, (bool, np.bool_)), name, v,
-                     "True or False" + (" (or None: automatic)" if name == "cut_plates" else ""))
+        for option in ("sort", "cut_plates", "interpolate_dropouts", "despike", "resample", "detrend"):
+            v = getattr(self, option)
+            auto = option == "cut_plates" and v is None
+            _require(auto or isinstance(v, (bool, np.bool_)), option, v,
+                     "True or False" + (" (or None: automatic)" if option == "cut_plates" else ""))
         _require(self.plate_threshold is None or _finite(self.plate_threshold), "plate_threshold",
-                 self.plate_threshold, "a finite height [m] or None")
+                 self.plate_threshold, "a finite height [m] or None", "a finite height [mm]")
         r = self.x_range
         pair = isinstance(r, (tuple, list, np.ndarray)) and len(r) == 2 and all(map(_finite, r))
         _require(r is None or (pair and r[0] < r[1]), "x_range", r,
-                 "(start, end) with start < end [m], or None")
+                 "(start, end) with start < end [m], or None", "START END with START < END [mm]")
         _require(_finite(self.max_dropout) and 0 <= self.max_dropout <= 1, "max_dropout",
                  self.max_dropout, "a fraction in [0, 1]")
         _require(_finite(self.spike_alpha) and self.spike_alpha > 0, "spike_alpha",
                  self.spike_alpha, "a positive factor [1] (ISO 13473-1 Annex E uses 3)")
         _require(self.dx is None or (_finite(self.dx) and self.dx > 0), "dx", self.dx,
-                 "a positive spacing [m], or None (the median spacing)")
+                 "a positive spacing [m], or None (the median spacing)",
+                 "a positive spacing [mm] (leave --dx out for the median spacing)")
 
     @property
     def texture_spike_alpha(self) -> float | None:
@@ -203,9 +229,12 @@ def _finite(v) -> bool:
     return isinstance(v, numbers.Real) and not isinstance(v, (bool, np.bool_)) and math.isfinite(v)
 
 
-def _require(ok, name, value, allowed):
+def _require(ok, option, value, allowed, cli_allowed=None):
     if not ok:
-        raise ProfileError(f"cleaning option {name} = {value!r} must be {allowed}.")
+        raise ProfileError(naming.choose(
+            f"cleaning option {option} = {value!r} must be {allowed}.",
+            cli=f"{naming.setting(option, value)} must be {cli_allowed or allowed}.",
+        ))
 
 
 def sort_by_distance(x, z, *, sort=True, label="profile"):
@@ -233,14 +262,15 @@ def sort_by_distance(x, z, *, sort=True, label="profile"):
             i = int(np.argmax(np.diff(x) <= 0)) + 1
             raise ProfileError(
                 f"{label}: distance does not increase at sample {i} "
-                f"(x = {x[i - 1]!r} then {x[i]!r} m); pass sort=True to sort it."
+                f"(x = {x[i - 1]!r} then {x[i]!r} m); {naming.use('sort', True)} to sort it."
             )
-        return x, z, [CleaningStep("sort", 0, "off; distances already increasing")]
+        return x, z, [CleaningStep("sort", 0, "off; distances already increasing", x.size)]
     order = np.argsort(x, kind="stable")
     moved = int(np.count_nonzero(order != np.arange(x.size)))
     x, z = x[order], z[order]
-    steps.append(CleaningStep("sort", moved, f"{moved} points moved into increasing distance"))
+    steps.append(CleaningStep("sort", moved, f"{moved} points moved into increasing distance", x.size))
     uniq, start, counts = np.unique(x, return_index=True, return_counts=True)
+    given = x.size
     merged = int(x.size - uniq.size)
     if merged:
         # Mean of the finite heights at each repeated position; all-NaN stays a dropout.
@@ -251,7 +281,7 @@ def sort_by_distance(x, z, *, sort=True, label="profile"):
             z = np.where(nfin > 0, sums / np.maximum(nfin, 1), np.nan)
         x = uniq
     steps.append(
-        CleaningStep("duplicates", merged, f"{merged} repeated positions merged (mean height)")
+        CleaningStep("duplicates", merged, f"{merged} repeated positions merged (mean height)", given)
     )
     return x, z, steps
 
@@ -316,9 +346,9 @@ def cut_plates(x, z, threshold, *, buffer=PLATE_BUFFER, label="profile"):
     if np.count_nonzero(keep) < 2:
         raise ProfileError(
             f"{label}: cutting reference plates (heights > {_mm(threshold)}) leaves no "
-            "profile; raise plate_threshold or pass cut_plates=False."
+            f"profile; raise {naming.name('plate_threshold')} or {naming.use('cut_plates', False)}."
         )
-    return x[keep], z[keep], CleaningStep("cut_plates", removed, where)
+    return x[keep], z[keep], CleaningStep("cut_plates", removed, where, x.size)
 
 
 def cut_range(x, z, x_range, *, label="profile"):
@@ -335,12 +365,14 @@ def cut_range(x, z, x_range, *, label="profile"):
         raise ProfileError(f"{label}: x_range {x_range!r} must be (start, end) with start < end [m].")
     keep = (x >= lo) & (x <= hi)
     if np.count_nonzero(keep) < 2:
-        raise ProfileError(
+        raise ProfileError(naming.choose(
             f"{label}: x_range ({lo!r}, {hi!r}) m keeps fewer than 2 samples of a profile "
-            f"spanning {x[0]!r}..{x[-1]!r} m; give a range inside it (in metres)."
-        )
+            f"spanning {x[0]!r}..{x[-1]!r} m; give a range inside it (in metres).",
+            cli=f"{label}: {naming.setting('x_range', (lo, hi))} keeps fewer than 2 samples of a profile "
+                f"spanning {_mm(x[0])} to {_mm(x[-1])}; give a range inside it (in mm).",
+        ))
     removed = int(np.count_nonzero(~keep))
-    return x[keep], z[keep], CleaningStep("cut_range", removed, f"kept {_mm(lo)} to {_mm(hi)}")
+    return x[keep], z[keep], CleaningStep("cut_range", removed, f"kept {_mm(lo)} to {_mm(hi)}", x.size)
 
 
 def fill_gaps(x, z):
@@ -398,11 +430,12 @@ def interpolate_dropouts(x, z, *, max_dropout=0.2, label="profile"):
     if fraction > max_dropout:
         raise ProfileError(
             f"{label}: {100 * fraction:.1f} % of the heights are dropouts, above the "
-            f"allowed {100 * max_dropout:.1f} %; raise max_dropout or use a better scan."
+            f"allowed {100 * max_dropout:.1f} %; raise {naming.name('max_dropout')} or use a better scan."
         )
     filled = fill_gaps(x, z)
     step = CleaningStep(
-        "dropouts", n_bad, f"{n_bad} dropouts ({100 * fraction:.2f} %) filled, linear inside, nearest at the ends"
+        "dropouts", n_bad, f"{n_bad} dropouts ({100 * fraction:.2f} %) filled, linear inside, nearest at the ends",
+        z.size,
     )
     return filled, mask, step
 
@@ -433,7 +466,7 @@ def spike_mask(z, spacing, alpha):
     return mask
 
 
-def despike(x, z, *, alpha=CleaningOptions.spike_alpha):
+def despike(x, z, *, alpha=CleaningOptions.spike_alpha, label="profile"):
     """Replace spikes (:func:`spike_mask`) by interpolation, as for dropouts.
 
     Returns
@@ -449,14 +482,16 @@ def despike(x, z, *, alpha=CleaningOptions.spike_alpha):
     n = int(np.count_nonzero(mask))
     if n == z.size:
         raise ProfileError(
-            f"every sample is a spike at alpha = {alpha!r} (threshold {alpha * spacing:.3g} m "
-            "per sample); raise spike_alpha or pass despike=False."
+            f"{label}: every sample is a spike at alpha = {alpha!r} (a jump of {_mm(alpha * spacing)} "
+            f"or more between neighbours); check the column units ({naming.name('x_units')}, "
+            f"{naming.name('z_units')}), raise {naming.name('spike_alpha')} or {naming.use('despike', False)}."
         )
     if n:
         z = z.copy()
         z[mask] = np.nan
         z = fill_gaps(x, z)
-    return z, mask, CleaningStep("spikes", n, f"{n} spike samples interpolated (alpha = {alpha:g}, jump >= {_mm(alpha * spacing)})")
+    return z, mask, CleaningStep(
+        "spikes", n, f"{n} spike samples interpolated (alpha = {alpha:g}, jump >= {_mm(alpha * spacing)})", z.size)
 
 
 def resample_uniform(x, z, dropouts=None, *, dx=None, label="profile"):
@@ -489,21 +524,28 @@ def resample_uniform(x, z, dropouts=None, *, dx=None, label="profile"):
         raise ProfileError(f"{label}: resampling spacing dx = {dx!r} must be a positive number [m].")
     uniform = np.all(np.abs(steps - new_dx) <= 1e-6 * new_dx)
     if uniform:
-        return z.copy(), new_dx, dropouts, CleaningStep("resample", 0, f"already uniform at {_mm(new_dx)}")
+        return z.copy(), new_dx, dropouts, CleaningStep("resample", 0, f"already uniform at {_mm(new_dx)}", z.size)
     n = int(np.floor((x[-1] - x[0]) / new_dx + 1e-9)) + 1
     if n < 2:
-        raise ProfileError(f"{label}: spacing dx = {new_dx!r} m is longer than the profile; give a smaller dx.")
+        raise ProfileError(
+            f"{label}: the resampling spacing {naming.setting('dx', new_dx)} is longer than the profile "
+            f"({_mm(x[-1] - x[0])}); give a smaller {naming.name('dx')}."
+        )
     xn = x[0] + np.arange(n) * new_dx
     zn = np.interp(xn, x, z)
     dn = None
     if dropouts is not None:
         dn = np.interp(xn, x, dropouts.astype(np.float64)) >= 0.5
     detail = f"spacing {_mm(steps.min())}..{_mm(steps.max())} -> uniform {_mm(new_dx)} (linear)"
-    return zn, new_dx, dn, CleaningStep("resample", n, detail)
+    return zn, new_dx, dn, CleaningStep("resample", n, detail, n)
 
 
 def detrend(z, dx):
     """Subtract the least-squares line over all samples: z <- z - (a + b x) (MODEL.md).
+
+    A profile that is that line to rounding (the residue's RMS at most 1000 machine epsilons
+    of the line's largest height) comes out as exact zeros: the residue is the rounding of
+    the subtraction, not texture, and would otherwise give noise for skewness.
 
     Returns
     -------
@@ -513,7 +555,13 @@ def detrend(z, dx):
     """
     x = np.arange(z.size) * dx
     b, a = np.polyfit(x, z, 1)
-    return z - (a + b * x), CleaningStep("detrend", int(z.size), f"removed a = {a:.6g} m, b = {b:.6g}")
+    line = a + b * x
+    out = z - line
+    detail = f"removed a = {a:.6g} m, b = {b:.6g}"
+    if np.sqrt(np.mean(out**2)) <= _ROUNDING * np.abs(line).max():
+        out = np.zeros_like(out)
+        detail += "; the profile is that line to rounding: heights set to 0"
+    return out, CleaningStep("detrend", int(z.size), detail, z.size)
 
 
 def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **overrides):
@@ -540,10 +588,21 @@ def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **ov
     dropouts : numpy.ndarray of bool
         True where a height fills a dropout.
     report : tuple of CleaningStep
+
+    Warns
+    -----
+    rrm_fast.errors.CleaningWarning
+        For every step that touched more than :data:`LOUD_FRACTION` of its samples
+        (:func:`loud_steps`), with the count and the likely fix.
     """
     opts = (CleaningOptions() if options is None else options).replace(overrides)
-    x = np.asarray(x, dtype=np.float64)
-    z = np.asarray(z, dtype=np.float64)
+    x = real_heights(x, "distances", label)
+    z = real_heights(z, "heights", label)
+    if x.shape != z.shape or x.ndim != 1:
+        raise ProfileError(
+            f"{label}: distances of shape {x.shape} and heights of shape {z.shape}; give two "
+            "1-D arrays of the same length."
+        )
     report = []
     x, z, steps = sort_by_distance(x, z, sort=opts.sort, label=label)
     report += steps
@@ -551,12 +610,13 @@ def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **ov
     if cut:
         if opts.plate_threshold is None:
             raise ProfileError(
-                f"{label}: cut_plates=True needs plate_threshold [m] (heights above it at the "
-                "ends are plates); give it, or use x_range."
+                f"{label}: {naming.setting('cut_plates', True)} needs {naming.name('plate_threshold')} "
+                f"[{naming.length_unit()}] (heights above it at the ends are plates); give it, or use "
+                f"{naming.name('x_range')}."
             )
         x, z, step = cut_plates(x, z, opts.plate_threshold, label=label)
     else:
-        step = CleaningStep("cut_plates", 0, "off")
+        step = CleaningStep("cut_plates", 0, "off", x.size)
     report.append(step)
     if opts.x_range is not None:
         x, z, step = cut_range(x, z, opts.x_range, label=label)
@@ -570,14 +630,14 @@ def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **ov
         if dropouts.any():
             raise ProfileError(
                 f"{label}: {int(dropouts.sum())} heights are NaN (dropouts) and "
-                "interpolate_dropouts=False; interpolate them or remove them from the file."
+                f"{naming.setting('interpolate_dropouts', False)}; interpolate them or remove them from the file."
             )
-        step = CleaningStep("dropouts", 0, "off")
+        step = CleaningStep("dropouts", 0, "off", z.size)
     report.append(step)
     if opts.despike:
-        z, spikes, step = despike(x, z, alpha=opts.spike_alpha)
+        z, spikes, step = despike(x, z, alpha=opts.spike_alpha, label=label)
     else:
-        step = CleaningStep("spikes", 0, "off")
+        step = CleaningStep("spikes", 0, "off", z.size)
     report.append(step)
     if opts.resample:
         z, dx_out, dropouts, step = resample_uniform(x, z, dropouts, dx=opts.dx, label=label)
@@ -587,16 +647,65 @@ def clean(x, z, options: CleaningOptions | None = None, *, label="profile", **ov
         if not np.all(np.abs(spacings - dx_out) <= 1e-6 * dx_out):
             raise ProfileError(
                 f"{label}: spacing is not uniform ({_mm(spacings.min())}..{_mm(spacings.max())}) "
-                "and resample=False; pass resample=True."
+                f"and {naming.setting('resample', False)}; {naming.use('resample', True)}."
             )
-        step = CleaningStep("resample", 0, "off")
+        step = CleaningStep("resample", 0, "off", z.size)
     report.append(step)
     if opts.detrend:
         z, step = detrend(z, dx_out)
     else:
-        step = CleaningStep("detrend", 0, "off")
+        step = CleaningStep("detrend", 0, "off", z.size)
     report.append(step)
-    return z, dx_out, dropouts, tuple(report)
+    report = tuple(report)
+    for step in loud_steps(report):
+        warnings.warn(CleaningWarning(_loud_message(step, label, opts)), stacklevel=2)
+    return z, dx_out, dropouts, report
+
+
+def loud_steps(report, fraction=LOUD_FRACTION) -> list:
+    """The steps of ``report`` that touched more than ``fraction`` of their samples.
+
+    Parameters
+    ----------
+    report : sequence of CleaningStep
+    fraction : float
+        Threshold [1]; default :data:`LOUD_FRACTION`.
+
+    Returns
+    -------
+    list of CleaningStep
+        Steps not in :data:`QUIET_STEPS` with ``touched > fraction * samples``.
+    """
+    return [s for s in report
+            if s.name not in QUIET_STEPS and s.samples and s.touched > fraction * s.samples]
+
+
+def _loud_message(step, label, opts) -> str:
+    """The warning of a loud step: what happened, how much, and what to check."""
+    share = f"{step.touched} of {step.samples} samples ({100 * step.fraction:.1f} %)"
+    flags = f"({naming.name('x_units')}, {naming.name('z_units')})"
+    units = f"the column units {flags}"
+    what = {
+        "sort": f"{share} were out of distance order and were sorted; check the distance "
+                f"column ({naming.use('sort', False)} to make this an error)",
+        "duplicates": f"{share} repeated a distance already read and were averaged into it; "
+                      f"check the distance column and {units}",
+        "cut_plates": f"cutting the reference plates removed {share} ({step.detail}); check "
+                      f"{naming.name('plate_threshold')} and {units}, or {naming.use('cut_plates', False)}",
+        "dropouts": f"{share} were dropouts (NaN heights) and were filled by interpolation; a "
+                    f"valid ISO 13473-1 segment has at most 10 % ({naming.name('max_dropout')} is the "
+                    f"limit for the whole profile)",
+        "spikes": f"{share} were spikes (a jump of at least alpha = {opts.spike_alpha:g} times the "
+                  f"spacing, ISO 13473-1 Annex E) and were replaced by interpolation; so many "
+                  f"usually means wrong column units {flags} or a texture steeper than the threshold "
+                  f"allows ({naming.use('spike_alpha', 6.0)} for chipseal)",
+    }.get(step.name, f"{share} were changed ({step.detail})")
+    return (f"{label}: cleaning step {step.name}: {what} "
+            f"(warned above {100 * LOUD_FRACTION:g} % of the samples).")
+
+
+# Rounding level of a difference of floats near a value v: this many epsilons of |v|.
+_ROUNDING = 1000 * np.finfo(np.float64).eps
 
 
 def _forward_fill(z):

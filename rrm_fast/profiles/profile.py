@@ -15,7 +15,12 @@ import numpy as np
 
 from rrm_fast.errors import ProfileError
 
-__all__ = ["CleaningStep", "Profile", "profile_checksum"]
+__all__ = ["CleaningStep", "Profile", "profile_checksum", "CLEANING_STEPS", "real_heights"]
+
+#: The cleaning steps of :func:`~rrm_fast.profiles.clean.clean`, in the order they run: the
+#: keys of :attr:`Profile.cleaning_counts`.
+CLEANING_STEPS = ("sort", "duplicates", "cut_plates", "cut_range", "dropouts", "spikes",
+                  "resample", "detrend")
 
 
 @dataclass(frozen=True)
@@ -31,11 +36,48 @@ class CleaningStep:
         How many points the step changed, removed or created [1].
     detail : str
         What it did, in words (thresholds, ranges, new spacing).
+    samples : int
+        How many samples the step was given [1] (0: not known).
     """
 
     name: str
     touched: int
     detail: str = ""
+    samples: int = 0
+
+    @property
+    def fraction(self) -> float:
+        """``touched / samples`` [1]; NaN when ``samples`` is not known."""
+        return self.touched / self.samples if self.samples else float("nan")
+
+
+def real_heights(values, what, label) -> np.ndarray:
+    """``values`` as a float64 array, refusing what float64 would silently change.
+
+    Complex numbers are an error (numpy would keep only the real part), and so are values
+    that are not numbers at all.
+
+    Parameters
+    ----------
+    values : array_like
+    what : str
+        What the values are, for the message (``"heights"``).
+    label : str
+        The file or profile, for the message.
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+    """
+    if np.iscomplexobj(values):
+        raise ProfileError(
+            f"{label}: the {what} are complex numbers; a road profile's heights are real. "
+            "Take the part you mean yourself (numpy: z.real or abs(z)) before making the profile."
+        )
+    try:
+        return np.array(values, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        raise ProfileError(f"{label}: the {what} are not numbers ({exc}); give floats.") from None
 
 
 def profile_checksum(z: np.ndarray, dx: float) -> str:
@@ -76,7 +118,8 @@ class Profile:
     sha256 : str
         Checksum of ``z`` and ``dx`` (:func:`profile_checksum`); computed when left empty.
     report : tuple of CleaningStep
-        The cleaning steps applied when the profile was loaded, in order.
+        The cleaning steps applied when the profile was loaded, in order;
+        :attr:`cleaning_counts` sums them up as ``{step: points touched}``.
     dropouts : numpy.ndarray of bool or None
         Optional mask on the uniform grid, True where the height was filled in over a
         laser dropout (used for the ISO 13473-1 segment validity). None: all measured.
@@ -96,7 +139,7 @@ class Profile:
     dropouts: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self):
-        z = np.array(self.z, dtype=np.float64, copy=True)
+        z = real_heights(self.z, "heights", f"Profile {self.name!r}")
         if z.ndim != 1:
             raise ProfileError(
                 f"Profile {self.name!r}: heights must be a 1-D array, got shape {z.shape}; "
@@ -149,6 +192,30 @@ class Profile:
     def length(self) -> float:
         """Profile length [m], ``n dx``."""
         return self.n * self.dx
+
+    @property
+    def cleaning_counts(self) -> dict:
+        """Points each cleaning step touched: ``{step: count}`` for every step [1].
+
+        The keys are :data:`CLEANING_STEPS` in chain order, always all of them (0 for a
+        step that did not run or touched nothing; a synthetic profile or one read back
+        from NetCDF has all 0): ``sort`` points moved, ``duplicates`` points merged away,
+        ``cut_plates`` / ``cut_range`` points removed, ``dropouts`` heights filled,
+        ``spikes`` heights replaced, ``resample`` points of the new grid (0 when the
+        input was already uniform), ``detrend`` points shifted. Plain ints, so a sweep
+        can store them per profile.
+        """
+        counts = dict.fromkeys(CLEANING_STEPS, 0)
+        for step in self.report:
+            if step.name in counts:
+                counts[step.name] += int(step.touched)
+        return counts
+
+    @property
+    def samples_read(self) -> int:
+        """Samples the file held before cleaning [1] (``n`` when not known)."""
+        first = self.report[0] if self.report else None
+        return int(first.samples) if first is not None and first.samples else self.n
 
     def __repr__(self) -> str:
         return (

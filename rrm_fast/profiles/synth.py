@@ -37,7 +37,8 @@ def synthetic_profile(
     length : float
         Profile length [m]; ``round(length / dx)`` samples. At least one 100 mm segment.
     dx : float
-        Spacing [m], at most 0.5 mm (the ISO interval MPD is computed at).
+        Spacing [m], at most 1 mm. The MPD is that of the ISO interval chosen from ``dx``
+        (0.5 mm up to a 0.5 mm spacing, else 1.0 mm; :func:`~rrm_fast.profiles.texture.iso_spacing`).
     mpd : float
         Target mean profile depth [m], > 0; met to rounding (relative 1e-9).
     skewness : float
@@ -72,8 +73,11 @@ def synthetic_profile(
         raise ProfileError(f"band shortest wavelength {lo!r} m is below two samples (2 dx = {2 * dx!r} m); raise it or lower dx.")
     if not (np.isfinite(mpd) and mpd > 0):
         raise ProfileError(f"mpd = {mpd!r} must be a positive depth [m].")
-    if dx > 0.5e-3 * (1 + 1e-9):
-        raise ProfileError(f"dx = {dx!r} m is coarser than the 0.5 mm ISO interval; use dx <= 5e-4 m.")
+    if dx > 1e-3 * (1 + 1e-9):
+        raise ProfileError(
+            f"dx = {dx!r} m is coarser than ISO 13473-1 allows for MPD (a profile spacing of at "
+            "most 1 mm); use dx <= 1e-3 m."
+        )
     rng = np.random.default_rng(seed)
     white = rng.standard_normal(n)
     k = np.fft.rfftfreq(n, dx)  # wavenumber [1/m]

@@ -2,8 +2,9 @@
 
 MPD follows the standard's own processing chain, on top of the cleaned profile:
 
-1. resample to the standard's spacing (0.5 mm or 1.0 mm) by averaging the samples in each
-   interval (bins from x = 0);
+1. resample to the standard's spacing by averaging the samples in each interval (bins
+   from x = 0): 0.5 mm when the profile's spacing is 0.5 mm or finer, 1.0 mm when it is
+   coarser but at most 1 mm (:func:`iso_spacing`; ``spacing=`` overrides it);
 2. spikes (Annex E): both neighbours of a jump of ``alpha * spacing`` or more are replaced
    by linear interpolation;
 3. low-pass filter (Annex D): the 2nd-order Butterworth with its cut-off at 2.4 mm
@@ -17,6 +18,12 @@ MPD follows the standard's own processing chain, on top of the cleaned profile:
 ETD = 0.2 mm + 0.8 MPD. The roughness measures Rq, Rsk, Rku and the RMS slope are taken
 on the cleaned profile itself at its own spacing; the spectrum gives one-third-octave band
 levels in the style of ISO 13473-4 (dB re 1e-6 m).
+
+Where a measure is undefined it is NaN and :attr:`TextureMeasures.note` says why: MPD
+without a valid segment (too short a profile, too many spikes or dropouts, a spacing
+coarser than 1 mm), Rsk and Rku on a flat profile (Rq at rounding level,
+:data:`FLAT_RQ_RELATIVE`). The measures that need no segment (Rq, Rsk, Rku, RMS slope,
+the spectrum) are computed whether MPD is defined or not.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ import numpy as np
 from scipy import signal
 
 from rrm_fast.errors import ProfileError
+from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import CleaningOptions, fill_gaps, spike_mask
 from rrm_fast.profiles.profile import Profile
 
@@ -34,12 +42,15 @@ __all__ = [
     "TextureMeasures",
     "texture_measures",
     "mean_profile_depth",
+    "iso_spacing",
     "iso_resample",
     "iso_lowpass",
     "segment_msd",
     "third_octave_levels",
     "LOWPASS_CUTOFF_WAVELENGTH",
     "SEGMENT_LENGTH",
+    "ISO_SPACINGS",
+    "FLAT_RQ_RELATIVE",
 ]
 
 #: Cut-off wavelength of the ISO 13473-1 low-pass filter [m].
@@ -48,6 +59,15 @@ LOWPASS_CUTOFF_WAVELENGTH = 2.4e-3
 SEGMENT_LENGTH = 0.1
 #: Reference of the texture level, ISO 13473-4 [m].
 LEVEL_REFERENCE = 1e-6
+#: The resampling intervals ISO 13473-1 allows [m], finest first.
+ISO_SPACINGS = (0.5e-3, 1.0e-3)
+#: A profile whose Rq is at most this fraction of its spacing is flat [1]: heights a
+#: billionth of the spacing (1e-12 m at 1 mm) are rounding (of detrending, of a mean), not
+#: texture; Rq, the RMS slope and MPD are then 0, and Rsk and Rku undefined (NaN).
+FLAT_RQ_RELATIVE = 1e-9
+# Rounding of heights far from zero (an undetrended profile): Rq below this many machine
+# epsilons of the largest |z| is also flat.
+_FLAT_EPS = 1000 * np.finfo(np.float64).eps
 
 
 @dataclass(frozen=True)
@@ -83,7 +103,8 @@ class TextureMeasures:
     length : float
         Profile length [m].
     spacing : float
-        ISO resampling interval used for MPD [m].
+        ISO resampling interval used for MPD [m]: 0.5e-3 or 1e-3 as chosen from ``dx``
+        (:func:`iso_spacing`), or the one given; NaN when no ISO interval applies.
     msd : tuple of float
         Mean segment depth of every segment [m].
     segment_valid : tuple of bool
@@ -92,6 +113,9 @@ class TextureMeasures:
         Centre wavelengths of the one-third-octave bands [m].
     band_levels : tuple of float
         Texture level in each band [dB re 1e-6 m].
+    note : str
+        Why a measure is NaN (empty when all are defined), e.g. ``"MPD undefined: 0 of 0
+        segments valid: the profile is 20 mm long, ..."``.
     """
 
     mpd: float
@@ -112,6 +136,7 @@ class TextureMeasures:
     segment_valid: tuple
     band_wavelengths: tuple
     band_levels: tuple
+    note: str = ""
 
     def as_dict(self) -> dict:
         """The measures as a plain dict (tuples become lists), SI units."""
@@ -125,19 +150,25 @@ class TextureMeasures:
 def texture_measures(
     profile: Profile,
     *,
-    spacing=0.5e-3,
+    spacing=None,
     spike_alpha=CleaningOptions.spike_alpha,
     max_segment_dropout=0.1,
     max_segment_spikes=0.05,
 ) -> TextureMeasures:
     """MPD, ETD (ISO 13473-1), Rq, Rsk, Rku, RMS slope and band levels of a profile.
 
+    A measure that is undefined is NaN with the reason in ``note``; the others are still
+    computed (Rq, Rsk, Rku, the RMS slope and the spectrum need no ISO segment).
+
     Parameters
     ----------
     profile : Profile
         A cleaned profile on a uniform grid.
-    spacing : float
-        ISO resampling interval [m]: 0.5e-3 (default) or 1.0e-3; at least ``profile.dx``.
+    spacing : float or None
+        ISO resampling interval [m]. None (default): chosen from the profile's spacing
+        (:func:`iso_spacing`: 0.5e-3 when ``dx <= 0.5 mm``, 1e-3 when ``dx <= 1 mm``;
+        coarser profiles get MPD = NaN with a note). A value is used as given and must be
+        at least ``profile.dx``.
     spike_alpha : float or None
         Spike threshold factor alpha [1] on the resampled profile (ISO Annex E); default
         the cleaning's (:class:`~rrm_fast.profiles.CleaningOptions`); None switches spike
@@ -150,25 +181,47 @@ def texture_measures(
     Returns
     -------
     TextureMeasures
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+        Not a Profile, or a ``spacing`` finer than the profile's or not positive.
     """
     if not isinstance(profile, Profile):
         raise ProfileError(f"texture_measures needs a Profile, got {type(profile).__name__}; use load_profile().")
-    z, dx = profile.z, profile.dx
-    mpd, mpd_std, msd, valid, spikes = mean_profile_depth(
-        profile,
-        spacing=spacing,
-        spike_alpha=spike_alpha,
-        max_segment_dropout=max_segment_dropout,
-        max_segment_spikes=max_segment_spikes,
-    )
-    zc = z - z.mean()
+    dx = profile.dx
+    notes = []
+    zc = profile.z - profile.z.mean()
     rq = float(np.sqrt(np.mean(zc**2)))
-    if rq > 0:
+    flat = rq <= max(FLAT_RQ_RELATIVE * dx, _FLAT_EPS * float(np.abs(profile.z).max()))
+    if flat:
+        # Zero texture: measure exact zeros, so that nothing reports the rounding.
+        profile = Profile(z=np.zeros(profile.n), dx=dx, name=profile.name, source=profile.source,
+                          dropouts=profile.dropouts)
+        notes.append(
+            f"Rsk and Rku undefined: the profile is flat (Rq = {rq:.3g} m, at most "
+            f"{FLAT_RQ_RELATIVE:g} of the spacing: rounding, not texture); Rq and the RMS "
+            "slope are taken as 0"
+        )
+    z = profile.z
+    used = _spacing_for(dx, spacing, profile.name)
+    if used is None:
+        msd, valid, spikes = np.zeros(0), np.zeros(0, bool), float("nan")
+        mpd = mpd_std = float("nan")
+        notes.append(f"MPD undefined: {_too_coarse(dx)}")
+    else:
+        chain = _iso_chain(profile, used, spike_alpha, max_segment_dropout, max_segment_spikes)
+        msd, valid, spikes = chain["msd"], chain["valid"], chain["spike_fraction"]
+        mpd, mpd_std = _mean_and_std(msd[valid])
+        if not valid.any():
+            notes.append("MPD undefined: " + _no_segment_reason(
+                profile, chain, spike_alpha, max_segment_dropout, max_segment_spikes))
+    if flat:
+        rq, rsk, rku, rms_slope = 0.0, float("nan"), float("nan"), 0.0
+    else:
         rsk = float(np.mean(zc**3) / rq**3)
         rku = float(np.mean(zc**4) / rq**4)
-    else:
-        rsk = rku = float("nan")
-    rms_slope = float(np.sqrt(np.mean((np.diff(z) / dx) ** 2)))
+        rms_slope = float(np.sqrt(np.mean((np.diff(z) / dx) ** 2)))
     wl, lv = third_octave_levels(z, dx)
     drop = float(profile.dropouts.mean()) if profile.dropouts is not None else 0.0
     return TextureMeasures(
@@ -185,18 +238,119 @@ def texture_measures(
         spike_fraction=spikes,
         dx=dx,
         length=profile.length,
-        spacing=float(spacing),
+        spacing=float("nan") if used is None else float(used),
         msd=tuple(float(v) for v in msd),
         segment_valid=tuple(bool(v) for v in valid),
         band_wavelengths=tuple(float(v) for v in wl),
         band_levels=tuple(float(v) for v in lv),
+        note="; ".join(notes),
     )
+
+
+def iso_spacing(dx, spacing=None, *, label="profile") -> float:
+    """The ISO 13473-1 resampling interval for a profile of spacing ``dx`` [m].
+
+    Parameters
+    ----------
+    dx : float
+        Profile spacing [m].
+    spacing : float or None
+        None: 0.5e-3 when ``dx`` is at most 0.5 mm, 1e-3 when it is at most 1 mm. A value
+        [m] is checked (positive, at least ``dx``) and returned.
+    label : str
+        The profile, for messages.
+
+    Returns
+    -------
+    float
+        The interval [m].
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+        ``dx`` coarser than 1 mm (no ISO interval applies), or a ``spacing`` that cannot
+        be used.
+    """
+    used = _spacing_for(dx, spacing, label)
+    if used is None:
+        raise ProfileError(f"{label}: {_too_coarse(dx)}.")
+    return used
+
+
+def _too_coarse(dx) -> str:
+    return (
+        f"the profile spacing dx = {dx / 1e-3:.4g} mm is coarser than ISO 13473-1 allows for "
+        "MPD (an interval of 0.5 mm, or 1.0 mm for a profile sampled at 1 mm or finer); "
+        f"measure at 1 mm or finer, or {naming.use('spacing', dx)} to compute it anyway (not ISO)"
+    )
+
+
+def _spacing_for(dx, spacing, label):
+    """The interval to use [m]; None when ``spacing`` is None and ``dx`` exceeds 1 mm."""
+    if spacing is None:
+        for candidate in ISO_SPACINGS:
+            if dx <= candidate * (1 + 1e-9):
+                return candidate
+        return None
+    try:
+        value = float(spacing)
+    except (TypeError, ValueError):
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise ProfileError(
+            f"{naming.setting('spacing', spacing)} must be a positive interval "
+            f"[{naming.length_unit()}] (ISO: {naming.choose('0.0005 or 0.001', cli='0.5 or 1')})."
+        )
+    if value < dx * (1 - 1e-9):
+        fits = [c for c in ISO_SPACINGS if dx <= c * (1 + 1e-9)]
+        fix = (f"{naming.use('spacing', fits[0])} (ISO allows 0.5 or 1.0 mm)" if fits
+               else f"{naming.use('spacing', dx)} (coarser than ISO allows)")
+        auto = naming.choose(f"{naming.use('spacing', None)} to choose it from the data",
+                             cli=f"leave out {naming.name('spacing')} to choose it from the data")
+        raise ProfileError(
+            f"{label}: the profile spacing dx = {dx / 1e-3:.4g} mm is coarser than the ISO interval "
+            f"{naming.setting('spacing', value)}; {fix}, {auto}, or use a finer profile."
+        )
+    return value
+
+
+def _mean_and_std(good):
+    mpd = float(good.mean()) if good.size else float("nan")
+    mpd_std = float(good.std(ddof=1)) if good.size >= 2 else float("nan")
+    return mpd, mpd_std
+
+
+def _no_segment_reason(profile, chain, spike_alpha, max_dropout, max_spikes) -> str:
+    """Why no segment is valid: '0 of N segments valid: ...' and what to do."""
+    n = chain["msd"].size
+    seg_mm = SEGMENT_LENGTH / 1e-3
+    if n == 0:
+        return (
+            f"0 of 0 segments valid: the profile is {profile.length / 1e-3:.4g} mm long, "
+            f"shorter than one {seg_mm:g} mm segment of ISO 13473-1; measure a longer profile "
+            f"(or check {naming.name('x_units')}: distances in m read as mm are 1000 times too "
+            "short)"
+        )
+    spiky = int(np.count_nonzero(chain["spike_ratio"] > max_spikes))
+    holey = int(np.count_nonzero(chain["drop_ratio"] > max_dropout))
+    parts = []
+    if spiky:
+        parts.append(f"{spiky} have more than {100 * max_spikes:g} % spikes (alpha = {spike_alpha:g})")
+    if holey:
+        parts.append(f"{holey} more than {100 * max_dropout:g} % dropouts")
+    fixes = []
+    if spiky:
+        fixes.append(f"raise {naming.name('spike_alpha')} ({naming.setting('spike_alpha', 6.0)} "
+                     f"for chipseal) or check {naming.name('z_units')}")
+    if holey:
+        fixes.append(f"use a scan with fewer dropouts or raise {naming.name('max_segment_dropout')}")
+    return f"0 of {n} segments valid: {', '.join(parts)}; {'; '.join(fixes)}"
 
 
 def mean_profile_depth(
     profile: Profile,
     *,
-    spacing=0.5e-3,
+    spacing=None,
     spike_alpha=CleaningOptions.spike_alpha,
     max_segment_dropout=0.1,
     max_segment_spikes=0.05,
@@ -207,7 +361,8 @@ def mean_profile_depth(
     ----------
     profile : Profile
     spacing, spike_alpha, max_segment_dropout, max_segment_spikes
-        As in :func:`texture_measures`.
+        As in :func:`texture_measures`; ``spacing=None`` chooses it with
+        :func:`iso_spacing`, which raises for a profile coarser than 1 mm.
 
     Returns
     -------
@@ -221,22 +376,24 @@ def mean_profile_depth(
     spike_fraction : float
         Fraction of resampled values that were spikes [1].
     """
-    spacing = float(spacing)
-    if not (np.isfinite(spacing) and spacing > 0):
-        raise ProfileError(f"spacing = {spacing!r} must be a positive interval [m] (ISO: 0.5e-3 or 1e-3).")
-    zr, bins_of_sample = iso_resample(profile.z, profile.dx, spacing)
+    used = iso_spacing(profile.dx, spacing, label=profile.name)
+    chain = _iso_chain(profile, used, spike_alpha, max_segment_dropout, max_segment_spikes)
+    mpd, mpd_std = _mean_and_std(chain["msd"][chain["valid"]])
+    return mpd, mpd_std, chain["msd"], chain["valid"], chain["spike_fraction"]
+
+
+def _iso_chain(profile, spacing, spike_alpha, max_segment_dropout, max_segment_spikes) -> dict:
+    """Steps 1-6 at interval ``spacing`` [m]: MSD, validity and ratios of every segment."""
+    zr, bins_of_sample = iso_resample(profile.z, profile.dx, spacing, label=profile.name)
     per_segment = int(round(SEGMENT_LENGTH / spacing))
     n_seg = zr.size // per_segment
     if zr.size < 2:
-        return float("nan"), float("nan"), np.zeros(0), np.zeros(0, bool), 0.0
+        empty = np.zeros(0)
+        return {"msd": empty, "valid": np.zeros(0, bool), "spike_ratio": empty,
+                "drop_ratio": empty, "spike_fraction": 0.0}
     if spike_alpha is not None:
         spikes = spike_mask(zr, spacing, float(spike_alpha))
-        if spikes.all():
-            raise ProfileError(
-                f"{profile.name}: every resampled value is a spike at alpha = {spike_alpha!r}; "
-                "raise spike_alpha or check the height units."
-            )
-        if spikes.any():
+        if spikes.any() and not spikes.all():  # all spikes: nothing to fill from; all invalid
             zs = zr.copy()
             zs[spikes] = np.nan
             zr = fill_gaps(np.arange(zr.size, dtype=np.float64), zs)
@@ -256,13 +413,11 @@ def mean_profile_depth(
     else:
         drop_ratio = np.zeros(n_seg)
     valid = (drop_ratio <= max_segment_dropout) & (spike_ratio <= max_segment_spikes)
-    good = msd[valid]
-    mpd = float(good.mean()) if good.size else float("nan")
-    mpd_std = float(good.std(ddof=1)) if good.size >= 2 else float("nan")
-    return mpd, mpd_std, msd, valid, float(spikes.mean())
+    return {"msd": msd, "valid": valid, "spike_ratio": spike_ratio, "drop_ratio": drop_ratio,
+            "spike_fraction": float(spikes.mean())}
 
 
-def iso_resample(z, dx, spacing):
+def iso_resample(z, dx, spacing, *, label="profile"):
     """Average the samples in each interval of ``spacing`` from x = 0 (whole intervals only).
 
     Parameters
@@ -273,6 +428,8 @@ def iso_resample(z, dx, spacing):
         Spacing [m].
     spacing : float
         New interval [m]; at least ``dx``.
+    label : str
+        The profile, for messages.
 
     Returns
     -------
@@ -283,10 +440,7 @@ def iso_resample(z, dx, spacing):
     """
     ratio = spacing / dx
     if ratio < 1 - 1e-9:
-        raise ProfileError(
-            f"profile spacing dx = {dx:.4g} m is coarser than the ISO interval {spacing:.4g} m; "
-            "pass spacing=1e-3 (ISO allows 0.5 mm or 1.0 mm) or use a finer profile."
-        )
+        _spacing_for(dx, spacing, label)  # raises, naming the fix
     n = z.size
     if abs(ratio - round(ratio)) <= 1e-9 * ratio:
         # Whole number of samples per interval: exact integer binning.

@@ -8,8 +8,8 @@ import pytest
 from hypothesis import assume, given
 from hypothesis import strategies as st
 
-from helpers import raises
-from rrm_fast.errors import ProfileError
+from helpers import raises, warns
+from rrm_fast.errors import CleaningWarning, ProfileError
 from rrm_fast.profiles import CleaningOptions, captif_paths, load_profile, texture_measures
 from rrm_fast.profiles.clean import (
     clean,
@@ -99,7 +99,8 @@ def test_dropout_fraction_is_of_the_part_kept_after_plates():
     z[:300] = np.nan  # 30 % dropouts overall ...
     z[300:350] = 40e-3  # ... all of them before the plate edge
     z[400:450] = np.nan  # 5 % of what is kept
-    zc, dx, drop, report = clean(x, z, cut_plates=True, plate_threshold=30e-3)
+    with warns(CleaningWarning, "cleaning step cut_plates: .* removed 370 of 1000 samples"):
+        zc, dx, drop, report = clean(x, z, cut_plates=True, plate_threshold=30e-3)
     steps = {s.name: s for s in report}
     assert steps["cut_plates"].touched == 370
     assert steps["dropouts"].touched == 50
@@ -171,7 +172,8 @@ def test_plate_threshold_switches_cutting_on_for_text(tmp_path):
     z = np.where((x < 10) | (x > 90), 40.0, np.sin(x))
     p = tmp_path / "plates.csv"
     p.write_text("\n".join(f"{a},{b}" for a, b in zip(x, z)))
-    prof = load_profile(p, plate_threshold=30e-3)
+    with warns(CleaningWarning, r"plates\.csv: cleaning step cut_plates: .* \(24\.0 %\)"):
+        prof = load_profile(p, plate_threshold=30e-3)
     cut = {s.name: s for s in prof.report}["cut_plates"]
     assert cut.touched > 0 and prof.z.max() < 2e-3
     with raises(ProfileError, match="needs plate_threshold"):
@@ -254,7 +256,8 @@ def test_clean_takes_options_and_overrides():
     # cut_plates=None: cut when a threshold is given.
     x = np.arange(1000) * 1e-4
     z = np.where((x < 0.01) | (x > 0.09), 40e-3, 0.0)
-    assert {s.name: s.touched for s in clean(x, z, plate_threshold=30e-3)[3]}["cut_plates"] > 0
+    with warns(CleaningWarning, "cut_plates"):
+        assert {s.name: s.touched for s in clean(x, z, plate_threshold=30e-3)[3]}["cut_plates"] > 0
 
 
 @pytest.mark.parametrize("call", [

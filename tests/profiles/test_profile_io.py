@@ -5,8 +5,8 @@ import sys
 import numpy as np
 import pytest
 
-from helpers import raises
-from rrm_fast.errors import ProfileError, RRMError
+from helpers import raises, warns
+from rrm_fast.errors import CleaningWarning, ProfileError, RRMError
 from rrm_fast.profiles import Profile, captif_paths, load_profile, sine_profile
 from rrm_fast.profiles.io import detect_format, read_raw
 
@@ -110,7 +110,8 @@ def test_decreasing_x_is_sorted_or_refused(tmp_path):
     x = np.arange(100)[::-1] * 0.1
     text = "\n".join(f"{a},{np.sin(a)}" for a in x)
     p = write(tmp_path, "dec.csv", text)
-    prof = load_profile(p, despike=False, detrend=False)
+    with warns(CleaningWarning, "cleaning step sort: 100 of 100 samples .* were out of distance order"):
+        prof = load_profile(p, despike=False, detrend=False)
     steps = {s.name: s for s in prof.report}
     assert steps["sort"].touched == 100  # every point moved (odd middle would stay)
     np.testing.assert_allclose(prof.z, 1e-3 * np.sin(np.arange(100) * 0.1), atol=1e-15)

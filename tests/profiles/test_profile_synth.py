@@ -80,8 +80,12 @@ def test_synthetic_errors(kwargs, match):
 def test_synthetic_needs_a_segment_and_fine_dx():
     with raises(ProfileError, match="no whole 100 mm segment"):
         synthetic_profile(0.05, 5e-5, mpd=0.3e-3)
-    with raises(ProfileError, match="coarser than the 0.5 mm"):
-        synthetic_profile(0.2, 1e-3, mpd=0.3e-3, band=(4e-3, 40e-3))
+    with raises(ProfileError, match="coarser than ISO 13473-1 allows for MPD"):
+        synthetic_profile(0.2, 2e-3, mpd=0.3e-3, band=(8e-3, 40e-3))
+    # Up to 1 mm the MPD is that of the 1.0 mm ISO interval, chosen from dx.
+    one_mm = synthetic_profile(0.3, 1e-3, mpd=0.3e-3, band=(4e-3, 40e-3))
+    t = texture_measures(one_mm)
+    assert t.spacing == 1e-3 and t.mpd == pytest.approx(0.3e-3, rel=1e-9)
 
 
 def test_deterministic_shapes():

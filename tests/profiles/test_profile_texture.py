@@ -112,15 +112,17 @@ def test_resample_bins():
     assert bins[4] == 0 and bins[5] == 1
     zr2, _ = iso_resample(np.arange(10, dtype=float), 0.2, 0.5)  # 2.5 samples per bin
     np.testing.assert_allclose(zr2, [1, 3.5, 6, 8.5])
-    with raises(ProfileError, match="coarser than the ISO interval.*spacing=1e-3"):
+    with raises(ProfileError, match=r"coarser than the ISO interval spacing=0\.0005; pass spacing=0\.001"):
         iso_resample(z, 1e-3, 0.5e-3)
 
 
-def test_one_mm_profile_needs_one_mm_spacing():
+def test_one_mm_profile_gets_the_one_mm_interval():
     p = sine_profile(0.3, 1e-3, amplitude=1e-4, wavelength=20e-3)
-    with raises(ProfileError, match="spacing=1e-3"):
-        texture_measures(p)
-    assert texture_measures(p, spacing=1e-3).n_segments == 3
+    t = texture_measures(p)
+    assert t.spacing == 1e-3 and t.n_segments == 3 and t.note == ""
+    assert t.mpd == texture_measures(p, spacing=1e-3).mpd
+    with raises(ProfileError, match=r"spacing=0\.0005; pass spacing=0\.001 .* spacing=None"):
+        texture_measures(p, spacing=0.5e-3)
 
 
 def test_lowpass_matches_forward_backward_butterworth_inside():

@@ -97,7 +97,8 @@ def test_flags_are_the_cleaning_options_in_mm():
 def test_bad_option_value_is_an_error_per_file(capsys):
     code = main([str(captif_paths()["station_0"]), "--max-dropout", "1.5"])
     assert code == 1
-    assert_in(capsys.readouterr().err, "cleaning option max_dropout = 1.5 must be a fraction in [0, 1]")
+    # Written for the command line: the flag, not the Python keyword.
+    assert_in(capsys.readouterr().err, "--max-dropout 1.5 must be a fraction in [0, 1]")
 
 
 @pytest.mark.parametrize("module", COMMANDS)
