@@ -291,7 +291,9 @@ def _run(args) -> int:
     from . import plot
 
     ds = analysis.open_result(args.result)
-    sel = _parse_sel(args.sel)
+    sel, notes = analysis.snap_selection(ds, _parse_sel(args.sel))
+    for note in notes:  # say which cell is shown, not the one asked for
+        print(f"rrm_fast.report: --sel {note}", file=sys.stderr)
     measured = None
     if args.measured:
         if not args.column:

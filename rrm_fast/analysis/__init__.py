@@ -32,7 +32,7 @@ from .regression import (MPD_ONLY, MPD_RSK_SLOPE, Regression, regress, texture_r
                          variance_explained)
 from .results import (SIMULATE_PARAMETERS, cell_parameters, format_value, is_numeric,
                       open_result, parameter_dims, profile_heights, scalar, select_cell,
-                      sem_variable, simulate_cell, status_counts)
+                      sem_variable, simulate_cell, snap_selection, status_counts)
 from .sensitivity import (MissingDependencyError, Sensitivity, local_sensitivity,
                           sobol_indices, sobol_points)
 from .surfaces import by_surface, surface_labels, surface_sem
@@ -40,7 +40,7 @@ from .surfaces import by_surface, surface_labels, surface_sem
 __all__ = [
     "MPD_ONLY", "MPD_RSK_SLOPE", "SIMULATE_PARAMETERS", "Regression", "Correlation",
     "Calibration", "Sensitivity", "MissingDependencyError", "open_result", "parameter_dims",
-    "select_cell", "cell_parameters", "profile_heights", "simulate_cell", "regress",
+    "select_cell", "snap_selection", "cell_parameters", "profile_heights", "simulate_cell", "regress",
     "texture_regression", "variance_explained", "correlate", "misfit", "calibrate",
     "local_sensitivity", "sobol_points", "sobol_indices", "by_surface", "status_counts",
     # helpers the plots and the report share

@@ -136,6 +136,29 @@ def select_cell(obj, sel: dict | None = None, *, strict: bool = False):
     return out
 
 
+def snap_selection(obj, sel: dict | None) -> tuple[dict, list[str]]:
+    """The grid values :func:`select_cell` would use for ``sel``, and a note per snap.
+
+    Returns
+    -------
+    snapped : dict
+        ``sel`` with every numeric value replaced by the nearest grid value.
+    notes : list of str
+        One sentence for each value that was not on the grid, naming the value used.
+    """
+    snapped, notes = {}, []
+    for name, value in (sel or {}).items():
+        if name in obj.dims and is_numeric(obj[name]) and not isinstance(value, str):
+            got = float(obj[name].sel({name: float(value)}, method="nearest"))
+            if not math.isclose(got, float(value), rel_tol=1e-9, abs_tol=0.0):
+                notes.append(f"{name} = {value:g} is not on the grid; using the nearest, "
+                             f"{name} = {got:g}.")
+            snapped[name] = got
+        else:
+            snapped[name] = value
+    return snapped, notes
+
+
 def scalar(value):
     """A plain Python scalar from a 0-d array; NaN and empty strings become None.
 

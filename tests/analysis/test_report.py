@@ -76,3 +76,16 @@ def test_plot_crr_texture_subcommand(result_file, capsys):
     rc = report.main(["plot", "crr-texture", str(result_file), "--measure", "rms_slope"])
     assert rc == 0
     assert (result_file.parent / "result_crr_texture.png").stat().st_size > 1000
+
+
+def test_sel_off_the_grid_says_which_value_it_used(result_file, capsys):
+    import xarray as xr
+
+    ks = xr.open_dataset(result_file)["K"].values
+    off = 0.9 * ks[0] + 0.1 * ks[1]  # nearest is the first K
+    rc = report.main(["summary", str(result_file), "--no-figures", "--sel", f"K={off:g}"])
+    err = flat(capsys.readouterr().err)
+    assert rc == 0
+    assert f"K = {off:g} is not on the grid; using the nearest, K = {ks[0]:g}" in err
+    rc = report.main(["summary", str(result_file), "--no-figures", "--sel", f"K={ks[1]:g}"])
+    assert rc == 0 and "not on the grid" not in capsys.readouterr().err
