@@ -1,8 +1,9 @@
 """The floor loop: the least any RRM step must do, compiled like the kernel.
 
 For each step: read the state, form the interference, write the state, accumulate.
-``floor_fast`` uses the kernel's fastmath flags (so its sums vectorise as the kernel's
-do); ``floor_strict`` is plain IEEE order.
+``floor_fast`` lets LLVM reassociate (``rrm_fast.kernel.FAST``, so that its sum
+vectorises: the best the compiler does alone); ``floor_strict`` is plain IEEE order. The
+time loops write their vectors out instead (rrm_fast/kernel.py, Section 1).
 """
 
 from numba import njit

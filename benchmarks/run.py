@@ -1,9 +1,11 @@
 """The rrm_fast benchmark suite: ``python -m benchmarks.run`` (see the README).
 
 Writes ``benchmarks/results.json`` (every figure, machine-readable) and
-``benchmarks/results.md`` (the table the README shows). Each figure is a median over
-repeats with compilation excluded; each comparison is a ratio measured in this run on the
-same inputs.
+``benchmarks/results.md`` (the table the README shows); ``--quick`` writes them to a
+scratch folder instead (a smoke test must not replace the measured tables). Each figure
+is a median over repeats with compilation excluded; each comparison is a ratio measured
+in this run on the same inputs. The kernels run on one thread: element-steps/s are per
+core.
 """
 
 from __future__ import annotations
@@ -16,17 +18,20 @@ import platform
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 import rrm_fast
-from rrm_fast.model import prepare, run
+from rrm_fast.kernel import BATCH, run_kernel
+from rrm_fast.model import batch_steps, prepare, run, run_batch
 
 from .floor import floor_fast, floor_strict
 
 HERE = Path(__file__).resolve().parent
+SCRATCH = Path(tempfile.gettempdir()) / "rrm_fast-benchmarks-quick"
 DX = 5e-5
 TEN_MU = list(np.linspace(0.0, 1e-2, 10))
 
@@ -98,6 +103,53 @@ def kernel_case(name, length, mu, repeats, numpy_repeats):
     return out
 
 
+# A sweep's cells of one profile and window: the case's C and speed scaled (K, load and
+# the window shared), so that beta, A and n_warm differ from lane to lane.
+SPREAD = [(1.0, 1.0), (0.0, 1.0), (0.3, 0.5), (2.0, 2.3), (1.0, 0.25), (0.5, 1.0),
+          (0.1, 7.0), (0.8, 1.4)]
+
+
+def batch_cells(name, length, mu):
+    """``BATCH`` prepared cells of ``name`` on one road, differing in C and speed."""
+    z = road(length)
+    kw = CASES[name]
+    return [prepare(z, DX, **dict(kw, mu_loc=mu, C=kw["C"] * c, speed=kw["speed"] * v))
+            for c, v in (SPREAD * BATCH)[:BATCH]]
+
+
+def one_cell_steps(setup):
+    """The one-cell kernel alone on ``setup`` (what run() reduces)."""
+    w = setup.window
+    start = w.delta0 if np.isfinite(w.delta0) else 0.0
+    return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
+                      setup.beta, setup.area, setup.load, start, setup.n_steps)
+
+
+def batch_case(name, length, mu, repeats):
+    """The batched kernel against the one-cell kernel (and the floor) on BATCH cells.
+
+    ``batch`` and ``one_cell`` time the kernels with their drivers (per-step outputs);
+    ``run_batch`` and ``run`` add the reduction of every cell, as a sweep needs it.
+    """
+    setups = batch_cells(name, length, mu)
+    s0 = setups[0]
+    n_slots, n_steps = s0.window.n_slots, s0.n_steps
+    work = len(setups) * n_steps * n_slots
+    t_batch, _ = timed(lambda: batch_steps(setups), repeats)
+    t_one, _ = timed(lambda: [one_cell_steps(s) for s in setups], repeats)
+    t_run_batch, _ = timed(lambda: run_batch(setups), repeats)
+    t_run, _ = timed(lambda: [run(s) for s in setups], repeats)
+    w = np.zeros(n_slots)
+    t_floor, _ = timed(lambda: floor_fast(s0.z, s0.window.h, w, s0.beta, n_steps), repeats)
+    return {"case": name, "length_m": length, "n_mu": len(mu), "cells": len(setups),
+            "slots": n_slots, "steps": n_steps, "element_steps": work,
+            "batch_s": t_batch, "batch_eps": work / t_batch,
+            "one_cell_s": t_one, "one_cell_eps": work / t_one, "speedup": t_one / t_batch,
+            "floor_eps": n_steps * n_slots / t_floor,
+            "over_floor": t_batch / (len(setups) * t_floor),
+            "run_batch_s": t_run_batch, "run_s": t_run, "run_speedup": t_run / t_run_batch}
+
+
 def scaling(repeats):
     """Kernel time against profile length and against window size: fitted exponents."""
     kw = rrm_fast.WS_CONE.kwargs()
@@ -143,6 +195,22 @@ def markdown(res) -> str:
     lines += ["", f"Kernel time grows as length^{s['length_exponent']:.3f} "
                   f"(0.25-4 m, WS preset) and as window^{s['window_exponent']:.3f} "
                   "(101-1601 slots, car tire)."]
+    if res.get("batch"):
+        lines += ["", f"Batched kernel: {BATCH} cells of one profile and window (the case's C "
+                      "and speed spread), one thread; every lane gives the one-cell kernel's "
+                      "bits.", "",
+                  "| case | slots | mu values | batched [element-steps/s] | one-cell kernel | "
+                  "batched / one-cell | floor (vectorised) | batched / floor | "
+                  "run_batch / run (with the reduction) |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for k in res["batch"]:
+            lines.append(
+                f"| {k['case']} ({k['length_m']:g} m) | {k['slots']} | {k['n_mu']} | "
+                f"{k['batch_eps']:.3g} | {k['one_cell_eps']:.3g} | {k['speedup']:.2f}x | "
+                f"{k['floor_eps']:.3g} | {k['over_floor']:.2f} | {k['run_speedup']:.2f}x |")
+        cost = res["batch_mu_cost"]
+        lines += ["", "In the batch ten mu values cost " + ", ".join(
+            f"{v:.2f}x one ({c})" for c, v in cost.items()) + "."]
     if "sweep" in res:
         lines += ["", res["sweep"]["markdown"]]
     return "\n".join(lines) + "\n"
@@ -159,11 +227,16 @@ def main(argv=None):
     p.add_argument("--sweep-repeats", type=int, default=3,
                    help="runs of each sweep figure, median reported (default 3; about 3 min each)")
     p.add_argument("--quick", action="store_true",
-                   help="short profile and few repeats: a smoke test, not a measurement")
-    p.add_argument("--out", type=Path, default=HERE, help="folder for results.json/.md")
+                   help="short profile and few repeats: a smoke test, not a measurement "
+                        f"(writes to {SCRATCH} unless --out is given)")
+    p.add_argument("--out", type=Path, default=None,
+                   help="folder for results.json/.md (default: benchmarks/, or the scratch "
+                        "folder with --quick)")
     args = p.parse_args(argv)
     if args.quick:
         args.repeats, args.numpy_repeats, args.length = 2, 1, 0.5
+    if args.out is None:
+        args.out = SCRATCH if args.quick else HERE
     res = {"machine": machine(), "kernel": []}
     # the WS preset on 200 mm (the core engine's speed figure), then each case at --length
     runs = [("ws_cone", 0.2, [1e-3])] + [(c, args.length, mu) for c in CASES
@@ -181,6 +254,19 @@ def main(argv=None):
     }
     res["scaling"] = scaling(max(2, args.repeats // 2))
     print(json.dumps(res["scaling"]), flush=True)
+    # the batched kernel: the WS preset on 200 mm, then each case at --length
+    res["batch"] = []
+    for case, length, mu in [("ws_cone", 0.2, [1e-3]), ("ws_cone", 0.2, TEN_MU)] + [
+            (c, args.length, mu) for c in CASES for mu in ([1e-3], TEN_MU)]:
+        k = batch_case(case, length, mu, args.repeats)
+        res["batch"].append(k)
+        print(json.dumps(k), flush=True)
+    long = [k for k in res["batch"] if k["length_m"] == args.length]
+    res["batch_mu_cost"] = {
+        case: next(k["batch_s"] for k in long if k["case"] == case and k["n_mu"] == 10)
+        / next(k["batch_s"] for k in long if k["case"] == case and k["n_mu"] == 1)
+        for case in CASES
+    }
     if not args.no_sweep:
         from .sweep_bench import sweep_figures
 
@@ -189,6 +275,7 @@ def main(argv=None):
     (args.out / "results.json").write_text(json.dumps(res, indent=2) + "\n")
     (args.out / "results.md").write_text(markdown(res))
     print(markdown(res))
+    print(f"wrote {args.out / 'results.json'} and {args.out / 'results.md'}")
 
 
 if __name__ == "__main__":

@@ -1,28 +1,291 @@
 """Step 2 of the RRM: the numba kernels (private; MODEL.md, "Step 2: rolling").
 
-Section 1 holds the compiled pieces, each testable alone: the Eq. 2 factor table, the
-exact load-balance solve of one step (Eq. 3), and the time loop that steps every tread
-element through contact and relaxation and accumulates Eq. 4. Section 2 is the thin
-Python driver that allocates the output arrays. Inputs are validated by
-:mod:`rrm_fast.simulate` before anything here runs; the kernels trust them.
+Section 1 is a small explicit-SIMD layer: a numba type for one LLVM vector of doubles and
+the few operations the kernels need, each emitted as one IEEE instruction without
+fast-math flags. Section 2 holds the compiled pieces, each testable alone: the Eq. 2
+factor table, the exact load-balance solve of one step (Eq. 3), the one-cell time loop
+(``_roll``: the window's slots in the vector lanes) and the batched time loop
+(``_roll_batch``: B cells of one profile in the lanes, their K, C, speed and load free).
+Section 3 is the thin Python drivers that allocate the output arrays. Inputs are
+validated by :mod:`rrm_fast.model` before anything here runs; the kernels trust them.
 
 Kinematics, geometry and grooves are run-time arguments of one compiled time loop:
-- ``rolling`` keeps the state w per road sample (an array of length M indexed by j),
-  ``patch`` per window slot (length N_w indexed by i = k + k_a);
+- ``rolling`` keeps the state w per road sample (an array indexed by j), ``patch`` per
+  window slot (indexed by i = k + k_a);
 - the tire shape enters only through the arrays h_k and h'(xi_k);
 - a void road sample has an infinite offset a_k (it never carries load) and resets w.
+
+Summation order. Both time loops evaluate every sum over the window in one fixed order,
+so that a cell gives the same bits alone and in a batch: the window is padded with slots
+never in contact (h = +inf) to a multiple of ``CLASSES`` = 8; slot i adds into partial
+sum p_(i mod 8), each partial sums its slots in increasing i starting from +0.0, and the
+partials combine as ((p0 + p4) + (p1 + p5)) + ((p2 + p6) + (p3 + p7)). The one-cell loop
+gets this from two 4-lane accumulators and a fixed horizontal tree, the batched loop by
+summing each cell (lane) class by class. The element arithmetic is shared (the same
+helper functions, explicit fused multiply-adds), and so is Newton's path (the same warm
+start and iterates per cell), so every output agrees bit for bit.
 """
 
 from __future__ import annotations
 
 import math
+import operator
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.core import cgutils
+from numba.extending import intrinsic, models, overload, register_model
 
 # ---------------------------------------------------------------------------------------
-# Section 1: numba kernels
+# Section 1: explicit SIMD
 # ---------------------------------------------------------------------------------------
+# LLVM vectorises a sum over slots only if it may reassociate it, and then picks the
+# order itself (vector width, interleave count and the horizontal tree), differently
+# per loop and per CPU. Writing the vectors out fixes the order on every machine: each
+# operation below is one IEEE operation per lane, with no fast-math flags.
+
+
+class _F64Vector(types.Type):
+    """numba type of an LLVM ``<width x double>`` value."""
+
+    def __init__(self, width):
+        self.width = width
+        super().__init__(name=f"f64x{width}")
+
+
+@register_model(_F64Vector)
+class _F64VectorModel(models.PrimitiveModel):
+    def __init__(self, dmm, fe_type):
+        super().__init__(dmm, fe_type, ir.VectorType(ir.DoubleType(), fe_type.width))
+
+
+_I32 = ir.IntType(32)
+
+
+def _vectors(*tys):
+    """True if every type is the same vector type."""
+    return isinstance(tys[0], _F64Vector) and all(t == tys[0] for t in tys)
+
+
+def _contiguous(arr):
+    return (isinstance(arr, types.Array) and arr.dtype == types.float64 and arr.ndim == 1
+            and arr.layout == "C")
+
+
+def _vector_io(width):
+    """load(arr, i) -> arr[i:i + width] and splat(x) -> (x, ..., x) for one width."""
+    vt = _F64Vector(width)
+
+    @intrinsic
+    def load(typingctx, arr, i):
+        if not (_contiguous(arr) and isinstance(i, types.Integer)):
+            return None
+
+        def codegen(context, builder, sig, args):
+            data = context.make_array(sig.args[0])(context, builder, args[0]).data
+            index = context.cast(builder, args[1], sig.args[1], types.intp)
+            ptr = builder.bitcast(builder.gep(data, [index]),
+                                  context.get_value_type(vt).as_pointer())
+            return builder.load(ptr, align=8)
+
+        return vt(arr, i), codegen
+
+    @intrinsic
+    def splat(typingctx, x):
+        if not isinstance(x, (types.Float, types.Integer)):
+            return None
+
+        def codegen(context, builder, sig, args):
+            value = context.cast(builder, args[0], sig.args[0], types.float64)
+            undef = ir.Constant(context.get_value_type(vt), ir.Undefined)
+            one = builder.insert_element(undef, value, ir.Constant(_I32, 0))
+            return builder.shuffle_vector(one, undef,
+                                          ir.Constant(ir.VectorType(_I32, width), [0] * width))
+
+        return vt(x), codegen
+
+    return load, splat
+
+
+_load4, _splat4 = _vector_io(4)  # the one-cell loop: 4 slots per vector (256 bits)
+# Cells per batch: the lanes of one vector in the batched loop. 8 (512 bits) ran 1.35x as
+# fast as 4 (256 bits) and as 16 (two 512-bit halves; the arrays of one step no longer
+# fit the L1 cache): NOTES.md, "Batched kernel".
+BATCH = 8
+_loadb, _splatb = _vector_io(BATCH)
+
+
+@intrinsic
+def _at(typingctx, arr, i):
+    """arr[i] without numba's negative-index wraparound (i >= 0 by construction)."""
+    if not (_contiguous(arr) and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        data = context.make_array(sig.args[0])(context, builder, args[0]).data
+        index = context.cast(builder, args[1], sig.args[1], types.intp)
+        return builder.load(builder.gep(data, [index]))
+
+    return types.float64(arr, i), codegen
+
+
+@intrinsic
+def _store(typingctx, arr, i, v):
+    """arr[i:i + width] = v."""
+    if not (_contiguous(arr) and isinstance(i, types.Integer) and _vectors(v)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        data = context.make_array(sig.args[0])(context, builder, args[0]).data
+        index = context.cast(builder, args[1], sig.args[1], types.intp)
+        ptr = builder.bitcast(builder.gep(data, [index]), args[2].type.as_pointer())
+        builder.store(args[2], ptr, align=8)
+        return context.get_dummy_value()
+
+    return types.none(arr, i, v), codegen
+
+
+def _binary(name):
+    @intrinsic
+    def op(typingctx, a, b):
+        if not _vectors(a, b):
+            return None
+
+        def codegen(context, builder, sig, args):
+            return getattr(builder, name)(args[0], args[1])
+
+        return a(a, b), codegen
+
+    return op
+
+
+def _register_operator(py_op, vector_op):
+    @overload(py_op)
+    def _impl(a, b):
+        if _vectors(a, b):
+            return lambda a, b: vector_op(a, b)
+
+
+for _py_op, _name in ((operator.add, "fadd"), (operator.sub, "fsub"),
+                      (operator.mul, "fmul"), (operator.truediv, "fdiv")):
+    _register_operator(_py_op, _binary(_name))
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """a * b + c, rounded once (llvm.fma: exact on every CPU, one instruction with FMA)."""
+    if not _vectors(a, b, c):
+        return None
+
+    def codegen(context, builder, sig, args):
+        vt = args[0].type
+        name = f"llvm.fma.v{vt.count}f64"
+        fnty = ir.FunctionType(vt, [vt, vt, vt])
+        fma = cgutils.get_or_insert_function(builder.module, fnty, name)
+        return builder.call(fma, list(args))
+
+    return a(a, b, c), codegen
+
+
+def _select(predicate):
+    @intrinsic
+    def where(typingctx, a, b, x, y):
+        if not _vectors(a, b, x, y):
+            return None
+
+        def codegen(context, builder, sig, args):
+            if predicate == "!=":  # unordered: NaN counts as different
+                mask = builder.fcmp_unordered(predicate, args[0], args[1])
+            else:
+                mask = builder.fcmp_ordered(predicate, args[0], args[1])
+            return builder.select(mask, args[2], args[3])
+
+        return x(a, b, x, y), codegen
+
+    return where
+
+
+_where_lt = _select("<")  # x where a < b, else y (per lane)
+_where_gt = _select(">")
+_where_ne = _select("!=")
+_where_eq = _select("==")
+
+
+def _any(predicate):
+    @intrinsic
+    def any_(typingctx, a, b):
+        if not _vectors(a, b):
+            return None
+
+        def codegen(context, builder, sig, args):
+            if predicate == "!=":
+                mask = builder.fcmp_unordered(predicate, args[0], args[1])
+            else:
+                mask = builder.fcmp_ordered(predicate, args[0], args[1])
+            bits = ir.IntType(sig.args[0].width)
+            return builder.icmp_unsigned("!=", builder.bitcast(mask, bits), ir.Constant(bits, 0))
+
+        return types.boolean(a, b), codegen
+
+    return any_
+
+
+_any_ne = _any("!=")  # True if a != b in some lane
+_any_eq = _any("==")
+
+
+@intrinsic
+def _fill(typingctx, like, x):
+    """A vector of ``like``'s width with every lane x."""
+    if not (_vectors(like) and isinstance(x, (types.Float, types.Integer))):
+        return None
+
+    def codegen(context, builder, sig, args):
+        width = sig.args[0].width
+        value = context.cast(builder, args[1], sig.args[1], types.float64)
+        undef = ir.Constant(args[0].type, ir.Undefined)
+        one = builder.insert_element(undef, value, ir.Constant(_I32, 0))
+        return builder.shuffle_vector(one, undef,
+                                      ir.Constant(ir.VectorType(_I32, width), [0] * width))
+
+    return like(like, x), codegen
+
+
+@intrinsic
+def _lane(typingctx, v, i):
+    """Lane i of v."""
+    if not (_vectors(v) and isinstance(i, types.Integer)):
+        return None
+
+    def codegen(context, builder, sig, args):
+        index = context.cast(builder, args[1], sig.args[1], types.int32)
+        return builder.extract_element(args[0], index)
+
+    return types.float64(v, i), codegen
+
+
+@intrinsic
+def _hsum(typingctx, v):
+    """Sum of the lanes in a fixed tree: (l0 + l1) + (l2 + l3) for four lanes."""
+    if not _vectors(v):
+        return None
+
+    def codegen(context, builder, sig, args):
+        terms = [builder.extract_element(args[0], ir.Constant(_I32, k))
+                 for k in range(sig.args[0].width)]
+        while len(terms) > 1:
+            terms = [builder.fadd(terms[k], terms[k + 1]) for k in range(0, len(terms), 2)]
+        return terms[0]
+
+    return types.float64(v), codegen
+
+
+# ---------------------------------------------------------------------------------------
+# Section 2: numba kernels
+# ---------------------------------------------------------------------------------------
+
+CLASSES = 8  # partial sums per window sum (slot i adds into partial i mod 8)
 
 
 @njit(nogil=True, cache=True)
@@ -55,9 +318,373 @@ def _friction_factors(z, dx, mu, start, phi, locked):
             locked[q, i + 1] = count
 
 
-# Reassociation lets LLVM vectorise the sums over slots; it changes only rounding (the
-# tests hold the kernel to the plain numpy version within 1e-9). No flag assumes finite
-# values: void slots carry +inf.
+@njit(nogil=True)
+def _aligned_zeros(n):
+    """float64[n] of zeros starting on a 64-byte boundary (one cache line, one zmm row).
+
+    numba's allocator aligns to 32 bytes; a 64-byte row at a 32-byte offset spans two
+    cache lines, and every load and store of it costs two (the batched loop ran 1.6x
+    slower).
+    """
+    buf = np.zeros(n + 8)
+    k = (-(buf.ctypes.data >> 3)) & 7
+    return buf[k:k + n]
+
+
+@njit(nogil=True, cache=True)
+def _road_arrays(z, void, dx, pad):
+    """The road as the rubber meets it, padded by ``pad`` samples past the profile's end.
+
+    Returns ``road`` (z, -inf on void samples, so that a_k = +inf there), ``rubber_below``
+    (number of rubber samples before j) and ``slope`` (s_j of Eq. 2, for the
+    friction-free part of Eq. 4).
+    """
+    m = z.shape[0]
+    road = np.zeros(m + pad)
+    rubber_below = np.zeros(m + 1, dtype=np.int64)
+    slope = np.zeros(m + pad)
+    for j in range(m):
+        road[j] = z[j] - void[j]
+        rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
+        if 0 < j < m - 1:
+            slope[j] = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+    return road, rubber_below, slope
+
+
+# --- element arithmetic, shared by both time loops (any vector width) -------------------
+
+@njit(nogil=True)
+def _offset(h, z, w_prev, beta):
+    """a_k = h_k - z_j + beta w_prev: Eq. 3's offset (w_free = beta w_prev)."""
+    return _fma(beta, w_prev, h - z)
+
+
+@njit(nogil=True)
+def _active_sums(a, d, count, total):
+    """Add the elements with a < d to the active set's count and sum."""
+    return (_where_lt(a, d, count + _fill(a, 1.0), count),
+            _where_lt(a, d, total + a, total))
+
+
+@njit(nogil=True)
+def _finite_sums(a, count, total):
+    """Add the elements with a < inf (rubber) to a count and sum."""
+    return _active_sums(a, _fill(a, math.inf), count, total)
+
+
+@njit(nogil=True)
+def _element_update(a, w_prev, phi0, s, d, area, beta, sums):
+    """Eq. 3's outcome for a vector of elements; returns F_k, w_new and the updated sums.
+
+    F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A, and 0 on a
+    void (a = +inf). ``sums`` = (sum F, sum F phi(mu_0), sum F s, damper sum
+    (w - w_prev)^2 over rubber, released w_prev^2 over voids, stored w^2).
+    """
+    zero = _fill(a, 0.0)
+    inf = _fill(a, math.inf)
+    g = d - a
+    u = _where_gt(g, zero, g, zero)
+    f = area * u
+    w_new = _where_lt(a, inf, _fma(beta, w_prev, u), zero)
+    dw = w_new - w_prev
+    total, crr0, slope, damped, released, stored = sums
+    return f, w_new, (
+        total + f,
+        _fma(f, phi0, crr0),
+        _fma(f, s, slope),
+        _where_lt(a, inf, _fma(dw, dw, damped), damped),
+        _where_lt(a, inf, released, _fma(w_prev, w_prev, released)),
+        _fma(w_new, w_new, stored),
+    )
+
+
+@njit(nogil=True)
+def _rubber_update(a, w_prev, phi0, s, d, area, beta, sums):
+    """:func:`_element_update` on a road without voids: the same bits, fewer operations.
+
+    Only the padding slots have a = +inf there, and their state stays 0, so the void
+    selects return what they would select anyway and ``released`` stays +0.0.
+    """
+    zero = _fill(a, 0.0)
+    g = d - a
+    u = _where_gt(g, zero, g, zero)
+    f = area * u
+    w_new = _fma(beta, w_prev, u)
+    dw = w_new - w_prev
+    total, crr0, slope, damped, released, stored = sums
+    return f, w_new, (
+        total + f,
+        _fma(f, phi0, crr0),
+        _fma(f, s, slope),
+        _fma(dw, dw, damped),
+        released,
+        _fma(w_new, w_new, stored),
+    )
+
+
+# --- the one-cell loop: the window's slots in the lanes ----------------------------------
+# Two 4-lane accumulators per sum: lanes of the first take the slots i = 0..3 (mod 8),
+# of the second 4..7; _hsum(first + second) is the documented tree.
+
+@njit(nogil=True)
+def _window_offsets(h, zn, wn, beta, d, a):
+    """a_k for the window into ``a``, and the count and sum of a_k < d (the warm start)."""
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    c0, t0, c1, t1 = zero, zero, zero, zero
+    for i in range(0, a.shape[0], CLASSES):
+        a0 = _offset(_load4(h, i), _load4(zn, i), _load4(wn, i), beta)
+        a1 = _offset(_load4(h, i + 4), _load4(zn, i + 4), _load4(wn, i + 4), beta)
+        _store(a, i, a0)
+        _store(a, i + 4, a1)
+        c0, t0 = _active_sums(a0, dv, c0, t0)
+        c1, t1 = _active_sums(a1, dv, c1, t1)
+    return _hsum(c0 + c1), _hsum(t0 + t1)
+
+
+@njit(nogil=True)
+def _window_active(a, d):
+    """Count and sum of the offsets a_i < d: the active set of the load function at d."""
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    c0, t0, c1, t1 = zero, zero, zero, zero
+    for i in range(0, a.shape[0], CLASSES):
+        c0, t0 = _active_sums(_load4(a, i), dv, c0, t0)
+        c1, t1 = _active_sums(_load4(a, i + 4), dv, c1, t1)
+    return _hsum(c0 + c1), _hsum(t0 + t1)
+
+
+@njit(nogil=True)
+def _window_finite(a):
+    """Count and sum of the finite offsets (every rubber element)."""
+    zero = _splat4(0.0)
+    c0, t0, c1, t1 = zero, zero, zero, zero
+    for i in range(0, a.shape[0], CLASSES):
+        c0, t0 = _finite_sums(_load4(a, i), c0, t0)
+        c1, t1 = _finite_sums(_load4(a, i + 4), c1, t1)
+    return _hsum(c0 + c1), _hsum(t0 + t1)
+
+
+@njit(nogil=True)
+def _window_newton(a, target, d, count, total):
+    """Newton on f(d) = sum_i max(0, d - a_i) = target, given f's active set at d.
+
+    f is convex, piecewise linear and increasing. One Newton step from any d with at least
+    one active element lands at or right of the root; from there Newton decreases
+    monotonically and stops when the active set {a_i < d} no longer changes, at which
+    point d = (target + sum of active a_i) / (their count) exactly. ``a`` has a multiple
+    of 8 elements (padding +inf); ``count`` is a float.
+
+    Returns the root and the number of elements with a_i < d there: those in contact
+    (d - a_i > 0 exactly when a_i < d, IEEE subtraction being monotone and exact at 0).
+    """
+    if count == 0.0:
+        # Every finite element active: that line lies below f, so its root is right of f's.
+        count, total = _window_finite(a)
+    for _ in range(a.shape[0] + 2):
+        d = (target + total) / count
+        new_count, new_total = _window_active(a, d)
+        if new_count == count:
+            break
+        count = new_count
+        total = new_total
+    return d, count
+
+
+@njit(nogil=True, cache=True)
+def _solve_load(a, target, d):
+    """Exact root of  sum_i max(0, d - a_i) = target  (Eq. 3 divided by A), from d.
+
+    Void slots carry a_i = +inf. ``d`` is the warm start (the previous step's delta).
+    """
+    padded = np.full(-(-a.shape[0] // CLASSES) * CLASSES, math.inf)
+    padded[:a.shape[0]] = a
+    count, total = _window_active(padded, d)
+    return _window_newton(padded, target, d, count, total)[0]
+
+
+@njit(nogil=True)
+def _window_update(a, wn, phi0, sn, d, area, beta, force):
+    """Forces and new states of the window (in place), and the sums of one step.
+
+    (_rubber_update would give the same bits on a road without voids, but this loop
+    measured 20 % slower with it: the one-cell loop takes the general form always.)
+    """
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    s0 = (zero, zero, zero, zero, zero, zero)
+    s1 = s0
+    for i in range(0, a.shape[0], CLASSES):
+        f, w_new, s0 = _element_update(_load4(a, i), _load4(wn, i), _load4(phi0, i),
+                                       _load4(sn, i), dv, area, beta, s0)
+        _store(force, i, f)
+        _store(wn, i, w_new)
+        j = i + 4
+        f, w_new, s1 = _element_update(_load4(a, j), _load4(wn, j), _load4(phi0, j),
+                                       _load4(sn, j), dv, area, beta, s1)
+        _store(force, j, f)
+        _store(wn, j, w_new)
+    return (_hsum(s0[0] + s1[0]), _hsum(s0[1] + s1[1]), _hsum(s0[2] + s1[2]),
+            _hsum(s0[3] + s1[3]), _hsum(s0[4] + s1[4]), _hsum(s0[5] + s1[5]))
+
+
+@njit(nogil=True)
+def _window_dot(x, y):
+    """sum_i x_i y_i in the documented order."""
+    zero = _splat4(0.0)
+    s0, s1 = zero, zero
+    for i in range(0, x.shape[0], CLASSES):
+        s0 = _fma(_load4(x, i), _load4(y, i), s0)
+        s1 = _fma(_load4(x, i + 4), _load4(y, i + 4), s1)
+    return _hsum(s0 + s1)
+
+
+@njit(nogil=True)
+def _window_tangential(force, phi, first, sums):
+    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
+
+    ``first`` is the column of the window's first road sample in the factor table.
+    Four mu values share each pass over the forces; sums[0] is left to the caller, which
+    fuses it with the update.
+    """
+    n = force.shape[0]
+    n_mu = phi.shape[0]
+    zero = _splat4(0.0)
+    q = 1
+    while q + 4 <= n_mu:
+        p0 = phi[q, first:first + n]
+        p1 = phi[q + 1, first:first + n]
+        p2 = phi[q + 2, first:first + n]
+        p3 = phi[q + 3, first:first + n]
+        a0, b0, a1, b1, a2, b2, a3, b3 = zero, zero, zero, zero, zero, zero, zero, zero
+        for i in range(0, n, CLASSES):
+            f = _load4(force, i)
+            g = _load4(force, i + 4)
+            a0 = _fma(f, _load4(p0, i), a0)
+            b0 = _fma(g, _load4(p0, i + 4), b0)
+            a1 = _fma(f, _load4(p1, i), a1)
+            b1 = _fma(g, _load4(p1, i + 4), b1)
+            a2 = _fma(f, _load4(p2, i), a2)
+            b2 = _fma(g, _load4(p2, i + 4), b2)
+            a3 = _fma(f, _load4(p3, i), a3)
+            b3 = _fma(g, _load4(p3, i + 4), b3)
+        sums[q] = _hsum(a0 + b0)
+        sums[q + 1] = _hsum(a1 + b1)
+        sums[q + 2] = _hsum(a2 + b2)
+        sums[q + 3] = _hsum(a3 + b3)
+        q += 4
+    while q < n_mu:
+        sums[q] = _window_dot(force, phi[q, first:first + n])
+        q += 1
+
+
+@njit(nogil=True, cache=True)
+def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
+          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
+          stored_t, slope_t):
+    """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
+
+    Parameters
+    ----------
+    z : float64[M]  road heights [m]
+    h, h_slope : float64[N_p]  tire height h_k [m] and h'(xi_k) [1] per slot, the window
+        padded to N_p, a multiple of 8 slots, with h = +inf (never in contact) and h' = 0
+    void : float64[M]  0 on rubber road samples, +inf on groove (void) samples
+    mu : float64[n_mu]  local friction coefficients
+    dx : float  profile spacing [m]
+    rolling : bool  True: state per road sample; False (``patch``): state per slot
+    beta : float  C / (C + K dt) [1]
+    area : float  A = l dx (K + C / dt) [N m-1]
+    load : float  W [N]
+    half_slots : int  k_a
+    delta_start : float  warm start of the first load-balance solve [m]
+    chunk : int  steps per block of the Eq. 2 factor table (kept small enough to stay in
+        cache: a table over a whole long profile made ten mu values cost 2.6x one)
+    crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
+        Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
+        in-contact / rubber slots, locked element count ([mu, n]).
+    damped_t, released_t, stored_t, slope_t : energy audit per step n (MODEL.md "Energy
+        audit"), each a sum over the window: sum (w - w_prev)^2 over rubber elements
+        [m2]; sum w^2 of the states that leave the rubber (the element leaving the
+        window in ``rolling``, states reset over a void) [m2]; sum w^2 after the step
+        [m2]; sum F_k s_k / W, Crr_n without friction [1].
+    """
+    n_slots = 2 * half_slots + 1
+    n_pad = h.shape[0]
+    n_mu = crr_t.shape[0]
+    n_steps = crr_t.shape[1]
+    target = load / area
+    road, rubber_below, slope = _road_arrays(z, void, dx, n_pad)
+    w = np.zeros(z.shape[0] + n_pad if rolling else n_pad)
+    with_moment = False
+    for i in range(n_slots):
+        with_moment |= h_slope[i] != 0.0
+    a = np.empty(n_pad)
+    force = np.empty(n_pad)
+    sums = np.empty(n_mu)
+    # Eq. 2 factors of the road samples the next `chunk` steps meet, from sample `start`
+    phi = np.empty((n_mu, chunk + n_pad - 1))
+    locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
+    # Crr_n and lock counts of the block, step-major, copied to the (mu, step) outputs
+    # when the block ends: one write stream instead of two per mu value
+    crr_block = np.empty((chunk, n_mu))
+    locked_block = np.empty((chunk, n_mu), dtype=np.int64)
+    beta_v = _splat4(beta)
+    area_v = _splat4(area)
+    d = delta_start
+    d_prev = d
+    for n in range(n_steps):
+        first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
+        last = first + n_slots
+        o = n % chunk  # the window's first sample in the factor table
+        if o == 0:
+            _friction_factors(z, dx, mu, first, phi, locked)
+        w_off = first if rolling else 0
+        wn = w[w_off:w_off + n_pad]
+        # Relaxation and offsets a_k = h_k - z_j + beta w_prev (+inf when void), and the
+        # active set of the load function at the warm start, in one pass. The warm start
+        # extrapolates the last two deltas: fewer Newton passes than the last delta alone.
+        guess = d + (d - d_prev) if n > 1 else d
+        d_prev = d
+        count, total = _window_offsets(h, road[first:first + n_pad], wn, beta_v, guess, a)
+        d, in_contact = _window_newton(a, target, guess, count, total)  # Eq. 3
+        # Forces, states and Eq. 4 for the first mu in one pass.
+        total, acc, acc_s, damped, released, stored = _window_update(
+            a, wn, phi[0, o:o + n_pad], slope[first:first + n_pad], d, area_v, beta_v, force)
+        if rolling:  # the element on sample `first` leaves the window with its state
+            released += wn[0] * wn[0]
+        moment = _window_dot(force, h_slope) if with_moment else 0.0
+        delta_t[n] = d
+        load_t[n] = total
+        damped_t[n] = damped
+        released_t[n] = released
+        stored_t[n] = stored
+        slope_t[n] = acc_s / load
+        moment_t[n] = moment / load
+        contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
+        # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
+        sums[0] = acc
+        _window_tangential(force, phi, o, sums)
+        for q in range(n_mu):
+            n_locked = 0
+            if locked[q, o + n_slots] != locked[q, o]:
+                for i in range(n_slots):
+                    if force[i] > 0.0 and locked[q, o + i + 1] != locked[q, o + i]:
+                        n_locked += 1
+            locked_block[o, q] = n_locked
+            crr_block[o, q] = sums[q] / load if n_locked == 0 else math.nan
+        if o == chunk - 1 or n == n_steps - 1:
+            start = n - o
+            for q in range(n_mu):
+                for i in range(o + 1):
+                    crr_t[q, start + i] = crr_block[i, q]
+                    locked_t[q, start + i] = locked_block[i, q]
+
+
+# --- generic versions for windows of any length (rrm_fast.areal uses them) ---------------
+# These let LLVM reassociate their sums (FAST): fast, but the summation order is the
+# compiler's, so they are not used by _roll / _roll_batch, whose bits must agree.
+
 FAST = {"reassoc", "contract", "nsz"}
 
 
@@ -77,13 +704,7 @@ def _active(a, d):
 
 @njit(nogil=True, cache=True, fastmath=FAST)
 def _newton(a, target, d, count, total):
-    """Newton on f(d) = sum_i max(0, d - a_i) = target, given f's active set at d.
-
-    f is convex, piecewise linear and increasing. One Newton step from any d with at least
-    one active element lands at or right of the root; from there Newton decreases
-    monotonically and stops when the active set {a_i < d} no longer changes, at which
-    point d = (target + sum of active a_i) / (their count) exactly.
-    """
+    """:func:`_window_newton` for any length of ``a`` (integer count); returns the root."""
     if count == 0:
         # Every finite element active: that line lies below f, so its root is right of f's.
         for i in range(a.shape[0]):
@@ -100,25 +721,9 @@ def _newton(a, target, d, count, total):
     return d
 
 
-@njit(nogil=True, cache=True)
-def _solve_load(a, target, d):
-    """Exact root of  sum_i max(0, d - a_i) = target  (Eq. 3 divided by A), from d.
-
-    Void slots carry a_i = +inf. ``d`` is the warm start (the previous step's delta).
-    """
-    count, total = _active(a, d)
-    return _newton(a, target, d, count, total)
-
-
 @njit(nogil=True, cache=True, fastmath=FAST)
 def _tangential_sums(force, phi, first, sums):
-    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
-
-    ``first`` is the column of the window's first road sample in the factor table.
-
-    Four mu values share each pass over the forces (0.08 against 0.10 ns per slot and mu
-    for one at a time); sums[0] is left to the caller, which fuses it with the update.
-    """
+    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1, for any length of ``force``."""
     n = force.shape[0]
     n_mu = phi.shape[0]
     q = 1
@@ -151,153 +756,391 @@ def _tangential_sums(force, phi, first, sums):
         q += 1
 
 
-@njit(nogil=True, cache=True, fastmath=FAST)
-def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
-          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
-          stored_t, slope_t):
-    """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
+# --- the batched loop: B cells of one profile in the lanes -------------------------------
+# Each sum runs class by class (slots i = r, r + 8, ...) with one accumulator per cell,
+# and the eight partials meet in the tree of the one-cell loop. The per-cell arrays are
+# stored class-major so that a class is one contiguous run of rows of B lanes: slot i
+# (a_k, F_k, and w in `patch`) at row (i mod 8) * N_c + i // 8, with N_c = N_p / 8; road
+# sample j (w in `rolling`) at row (j mod 8) * M_c + j // 8. The window's class r then
+# starts at sample j = first + r, and its rows are consecutive in either layout.
 
-    Parameters
-    ----------
-    z : float64[M]  road heights [m]
-    h, h_slope : float64[N_w]  tire height h_k [m] and h'(xi_k) [1] per slot
-    void : float64[M]  0 on rubber road samples, +inf on groove (void) samples
-    mu : float64[n_mu]  local friction coefficients
-    dx : float  profile spacing [m]
-    rolling : bool  True: state per road sample; False (``patch``): state per slot
-    beta : float  C / (C + K dt) [1]
-    area : float  A = l dx (K + C / dt) [N m-1]
-    load : float  W [N]
-    half_slots : int  k_a
-    delta_start : float  warm start of the first load-balance solve [m]
-    chunk : int  steps per block of the Eq. 2 factor table (kept small enough to stay in
-        cache: a table over a whole long profile made ten mu values cost 2.6x one)
-    crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
-        Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
-        in-contact / rubber slots, locked element count ([mu, n]).
-    damped_t, released_t, stored_t, slope_t : energy audit per step n (MODEL.md "Energy
-        audit"), each a sum over the window: sum (w - w_prev)^2 over rubber elements
-        [m2]; sum w^2 of the states that leave the rubber (the element leaving the
-        window in ``rolling``, states reset over a void) [m2]; sum w^2 after the step
-        [m2]; sum F_k s_k / W, Crr_n without friction [1].
+@njit(nogil=True, inline="always")
+def _put(out, at, stride, v):
+    """out[at + c * stride] = lane c of v: per-cell rows of the outputs."""
+    for c in range(BATCH):
+        out[at + c * stride] = _lane(v, c)
+
+
+@njit(nogil=True, inline="always")
+def _tree(part, k):
+    """((p0 + p4) + (p1 + p5)) + ((p2 + p6) + (p3 + p7)) of the partials of sum k."""
+    b = BATCH
+    o = k * CLASSES * b
+    p0 = _loadb(part, o)
+    p1 = _loadb(part, o + b)
+    p2 = _loadb(part, o + 2 * b)
+    p3 = _loadb(part, o + 3 * b)
+    p4 = _loadb(part, o + 4 * b)
+    p5 = _loadb(part, o + 5 * b)
+    p6 = _loadb(part, o + 6 * b)
+    p7 = _loadb(part, o + 7 * b)
+    return ((p0 + p4) + (p1 + p5)) + ((p2 + p6) + (p3 + p7))
+
+
+@njit(nogil=True, inline="always")
+def _state_row(rolling, first, r, n_rows, sample_rows):
+    """Row of the state of class r's first slot: per slot (``patch``) or per sample."""
+    if rolling:
+        j = first + r
+        return (j % CLASSES) * sample_rows + j // CLASSES
+    return r * n_rows
+
+
+@njit(nogil=True, inline="always")
+def _offsets_row(h, road, first, w, w_at, beta, d, a, a_at, i, count, total):
+    """One row of the offsets pass (slot i, every cell): a_k stored, active sums updated."""
+    ai = _offset(_splatb(_at(h, i)), _splatb(_at(road, first + i)), _loadb(w, w_at), beta)
+    _store(a, a_at, ai)
+    return _active_sums(ai, d, count, total)
+
+
+@njit(nogil=True, inline="always")
+def _batch_offsets(h, road, first, w, rolling, sample_rows, beta, d, a, part):
+    """a_k per cell into ``a``, and per cell the count and sum of a_k < d.
+
+    Four classes per loop: with one accumulator chain per class, every row would wait
+    on the adder's latency (4 cycles).
     """
+    b = BATCH
+    n_rows = h.shape[0] // CLASSES
+    step = n_rows * b
+    zero = _splatb(0.0)
+    for r in range(0, CLASSES, 4):
+        c0, t0, c1, t1, c2, t2, c3, t3 = zero, zero, zero, zero, zero, zero, zero, zero
+        w0 = _state_row(rolling, first, r, n_rows, sample_rows) * b
+        w1 = _state_row(rolling, first, r + 1, n_rows, sample_rows) * b
+        w2 = _state_row(rolling, first, r + 2, n_rows, sample_rows) * b
+        w3 = _state_row(rolling, first, r + 3, n_rows, sample_rows) * b
+        at = r * step
+        for m in range(n_rows):
+            i = r + CLASSES * m
+            o = m * b
+            c0, t0 = _offsets_row(h, road, first, w, w0 + o, beta, d, a, at + o, i, c0, t0)
+            c1, t1 = _offsets_row(h, road, first, w, w1 + o, beta, d, a, at + step + o,
+                                  i + 1, c1, t1)
+            c2, t2 = _offsets_row(h, road, first, w, w2 + o, beta, d, a, at + 2 * step + o,
+                                  i + 2, c2, t2)
+            c3, t3 = _offsets_row(h, road, first, w, w3 + o, beta, d, a, at + 3 * step + o,
+                                  i + 3, c3, t3)
+        _store(part, r * b, c0)
+        _store(part, (r + 1) * b, c1)
+        _store(part, (r + 2) * b, c2)
+        _store(part, (r + 3) * b, c3)
+        _store(part, (CLASSES + r) * b, t0)
+        _store(part, (CLASSES + r + 1) * b, t1)
+        _store(part, (CLASSES + r + 2) * b, t2)
+        _store(part, (CLASSES + r + 3) * b, t3)
+    return _tree(part, 0), _tree(part, 1)
+
+
+@njit(nogil=True, inline="always")
+def _batch_active(a, d, part, finite):
+    """Per cell the count and sum of a_k < d (a_k < inf if ``finite``); four classes a loop."""
+    b = BATCH
+    n_rows = a.shape[0] // (b * CLASSES)
+    zero = _splatb(0.0)
+    if finite:
+        d = _splatb(math.inf)
+    for r in range(0, CLASSES, 4):
+        c0, t0, c1, t1, c2, t2, c3, t3 = zero, zero, zero, zero, zero, zero, zero, zero
+        at = r * n_rows * b
+        step = n_rows * b
+        for m in range(n_rows):
+            o = at + m * b
+            c0, t0 = _active_sums(_loadb(a, o), d, c0, t0)
+            c1, t1 = _active_sums(_loadb(a, o + step), d, c1, t1)
+            c2, t2 = _active_sums(_loadb(a, o + 2 * step), d, c2, t2)
+            c3, t3 = _active_sums(_loadb(a, o + 3 * step), d, c3, t3)
+        _store(part, r * b, c0)
+        _store(part, (r + 1) * b, c1)
+        _store(part, (r + 2) * b, c2)
+        _store(part, (r + 3) * b, c3)
+        _store(part, (CLASSES + r) * b, t0)
+        _store(part, (CLASSES + r + 1) * b, t1)
+        _store(part, (CLASSES + r + 2) * b, t2)
+        _store(part, (CLASSES + r + 3) * b, t3)
+    return _tree(part, 0), _tree(part, 1)
+
+
+@njit(nogil=True, inline="always")
+def _batch_newton(a, target, d, count, total, part):
+    """:func:`_window_newton` in every lane, iterated until every lane's active set is stable.
+
+    A lane whose active set did not change keeps its delta; the others take the next
+    Newton step, so each lane goes through exactly the iterates of the one-cell solve.
+    Returns delta and the in-contact count per lane.
+    """
+    zero = _splatb(0.0)
+    if _any_eq(count, zero):
+        finite_count, finite_total = _batch_active(a, d, part, True)
+        total = _where_eq(count, zero, finite_total, total)
+        count = _where_eq(count, zero, finite_count, count)
+    moving = _splatb(1.0)
+    for _ in range(a.shape[0] // BATCH + 2):
+        d = _where_ne(moving, zero, (target + total) / count, d)
+        new_count, new_total = _batch_active(a, d, part, False)
+        moving = _where_ne(new_count, count, moving, zero)
+        if not _any_ne(moving, zero):
+            break
+        total = _where_ne(moving, zero, new_total, total)
+        count = _where_ne(moving, zero, new_count, count)
+    return d, count
+
+
+@njit(nogil=True, inline="always")
+def _update_row(a, w, phi0, slope, first, d, area, beta, a_at, w_at, i, sums, voids):
+    """One row of the update pass (slot i, every cell): w stored, F over a, sums updated.
+
+    The forces overwrite the offsets (no longer needed this step) rather than filling a
+    third array: with a third 17 kB array the pass no longer ran from the L1 cache and
+    took 1.6x as long.
+    """
+    if voids:
+        f, w_new, sums = _element_update(_loadb(a, a_at), _loadb(w, w_at),
+                                         _splatb(_at(phi0, i)), _splatb(_at(slope, first + i)),
+                                         d, area, beta, sums)
+    else:
+        f, w_new, sums = _rubber_update(_loadb(a, a_at), _loadb(w, w_at),
+                                        _splatb(_at(phi0, i)), _splatb(_at(slope, first + i)),
+                                        d, area, beta, sums)
+    _store(a, a_at, f)
+    _store(w, w_at, w_new)
+    return sums
+
+
+@njit(nogil=True, inline="always")
+def _batch_update(a, w, rolling, sample_rows, phi0, slope, first, d, area, beta, part, voids):
+    """New states of every cell (in place), the forces over ``a``, and the step's sums.
+
+    Two classes per loop (12 accumulators: as many as the registers hold).
+    """
+    b = BATCH
+    n_rows = a.shape[0] // (b * CLASSES)
+    zero = _splatb(0.0)
+    for r in range(0, CLASSES, 2):
+        s0 = (zero, zero, zero, zero, zero, zero)
+        s1 = s0
+        w0 = _state_row(rolling, first, r, n_rows, sample_rows) * b
+        w1 = _state_row(rolling, first, r + 1, n_rows, sample_rows) * b
+        a0 = r * n_rows * b
+        a1 = a0 + n_rows * b
+        if voids:
+            for m in range(n_rows):
+                i = r + CLASSES * m
+                s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b,
+                                 w0 + m * b, i, s0, True)
+                s1 = _update_row(a, w, phi0, slope, first, d, area, beta, a1 + m * b,
+                                 w1 + m * b, i + 1, s1, True)
+        else:
+            for m in range(n_rows):
+                i = r + CLASSES * m
+                s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b,
+                                 w0 + m * b, i, s0, False)
+                s1 = _update_row(a, w, phi0, slope, first, d, area, beta, a1 + m * b,
+                                 w1 + m * b, i + 1, s1, False)
+        for k in range(6):
+            _store(part, (k * CLASSES + r) * b, s0[k])
+            _store(part, (k * CLASSES + r + 1) * b, s1[k])
+    return (_tree(part, 0), _tree(part, 1), _tree(part, 2), _tree(part, 3), _tree(part, 4),
+            _tree(part, 5))
+
+
+@njit(nogil=True, inline="always")
+def _batch_dot(force, y, part):
+    """Per cell sum_i F_i y[i] in the documented order, all eight classes in one loop."""
+    b = BATCH
+    n_rows = force.shape[0] // (b * CLASSES)
+    step = n_rows * b
+    zero = _splatb(0.0)
+    s0, s1, s2, s3, s4, s5, s6, s7 = zero, zero, zero, zero, zero, zero, zero, zero
+    for m in range(n_rows):
+        i = CLASSES * m
+        o = m * b
+        s0 = _fma(_loadb(force, o), _splatb(_at(y, i)), s0)
+        s1 = _fma(_loadb(force, o + step), _splatb(_at(y, i + 1)), s1)
+        s2 = _fma(_loadb(force, o + 2 * step), _splatb(_at(y, i + 2)), s2)
+        s3 = _fma(_loadb(force, o + 3 * step), _splatb(_at(y, i + 3)), s3)
+        s4 = _fma(_loadb(force, o + 4 * step), _splatb(_at(y, i + 4)), s4)
+        s5 = _fma(_loadb(force, o + 5 * step), _splatb(_at(y, i + 5)), s5)
+        s6 = _fma(_loadb(force, o + 6 * step), _splatb(_at(y, i + 6)), s6)
+        s7 = _fma(_loadb(force, o + 7 * step), _splatb(_at(y, i + 7)), s7)
+    return ((s0 + s4) + (s1 + s5)) + ((s2 + s6) + (s3 + s7))
+
+
+@njit(nogil=True)
+def _batch_tangential(force, phi, o, part, out):
+    """out[q * B:(q + 1) * B] = per cell sum_i F_i phi[q, o + i] for q >= 1.
+
+    The forces [slots x cells] against the factors [slots x mu]: four mu values and two
+    classes a pass (eight accumulator chains).
+    """
+    b = BATCH
+    n_pad = force.shape[0] // b
+    n_rows = n_pad // CLASSES
+    step = n_rows * b
+    n_mu = phi.shape[0]
+    zero = _splatb(0.0)
+    q = 1
+    while q + 4 <= n_mu:
+        p0 = phi[q, o:o + n_pad]
+        p1 = phi[q + 1, o:o + n_pad]
+        p2 = phi[q + 2, o:o + n_pad]
+        p3 = phi[q + 3, o:o + n_pad]
+        for r in range(0, CLASSES, 2):
+            s0, s1, s2, s3 = zero, zero, zero, zero
+            t0, t1, t2, t3 = zero, zero, zero, zero
+            at = r * step
+            for m in range(n_rows):
+                i = r + CLASSES * m
+                f = _loadb(force, at + m * b)
+                g = _loadb(force, at + step + m * b)
+                s0 = _fma(f, _splatb(_at(p0, i)), s0)
+                t0 = _fma(g, _splatb(_at(p0, i + 1)), t0)
+                s1 = _fma(f, _splatb(_at(p1, i)), s1)
+                t1 = _fma(g, _splatb(_at(p1, i + 1)), t1)
+                s2 = _fma(f, _splatb(_at(p2, i)), s2)
+                t2 = _fma(g, _splatb(_at(p2, i + 1)), t2)
+                s3 = _fma(f, _splatb(_at(p3, i)), s3)
+                t3 = _fma(g, _splatb(_at(p3, i + 1)), t3)
+            _store(part, r * b, s0)
+            _store(part, (r + 1) * b, t0)
+            _store(part, (CLASSES + r) * b, s1)
+            _store(part, (CLASSES + r + 1) * b, t1)
+            _store(part, (2 * CLASSES + r) * b, s2)
+            _store(part, (2 * CLASSES + r + 1) * b, t2)
+            _store(part, (3 * CLASSES + r) * b, s3)
+            _store(part, (3 * CLASSES + r + 1) * b, t3)
+        for k in range(4):
+            _store(out, (q + k) * b, _tree(part, k))
+        q += 4
+    while q < n_mu:
+        _store(out, q * b, _batch_dot(force, phi[q, o:o + n_pad], part))
+        q += 1
+
+
+@njit(nogil=True, cache=True)
+def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots,
+                delta_start, chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t,
+                damped_t, released_t, stored_t, slope_t):
+    """:func:`_roll` for B = ``BATCH`` cells of one profile, window, tread and mu list.
+
+    ``beta``, ``area``, ``load``, ``delta_start`` are float64[B], one value per cell (their
+    speeds, K, C, loads may differ). Outputs are flat, one contiguous block per cell:
+    ``crr_t`` and ``locked_t`` [cell, mu, n] (``locked_t`` zeroed by the caller), the
+    others [cell, n]. Every lane gives the bits :func:`_roll` gives for that cell alone.
+    """
+    b = BATCH
     n_slots = 2 * half_slots + 1
-    n_mu = crr_t.shape[0]
-    n_steps = crr_t.shape[1]
-    target = load / area
-    w = np.zeros(z.shape[0] if rolling else n_slots)
-    # The road as the rubber meets it: -inf on void samples, so a_k = +inf there.
-    road = np.empty(z.shape[0])
-    rubber_below = np.zeros(z.shape[0] + 1, dtype=np.int64)
-    slope = np.zeros(z.shape[0])  # s_j of Eq. 2, for the friction-free part of Eq. 4
-    for j in range(z.shape[0]):
-        road[j] = z[j] - void[j]
-        rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
-        if 0 < j < z.shape[0] - 1:
-            slope[j] = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+    n_pad = h.shape[0]
+    n_rows = n_pad // CLASSES
+    n_mu = mu.shape[0]
+    n_steps = delta_t.shape[0] // b
+    per_cell = n_mu * n_steps  # stride between cells of crr_t and locked_t
+    road, rubber_below, slope = _road_arrays(z, void, dx, n_pad)
+    voids = rubber_below[z.shape[0]] < z.shape[0]
+    sample_rows = -(-(z.shape[0] + n_pad) // CLASSES)
+    w = _aligned_zeros((CLASSES * sample_rows if rolling else n_pad) * b)
     with_moment = False
     for i in range(n_slots):
         with_moment |= h_slope[i] != 0.0
-    a = np.empty(n_slots)
-    force = np.empty(n_slots)
-    sums = np.empty(n_mu)
-    # Eq. 2 factors of the road samples the next `chunk` steps meet, from sample `start`
-    phi = np.empty((n_mu, chunk + n_slots - 1))
-    locked = np.empty((n_mu, chunk + n_slots), dtype=np.int64)
-    # Crr_n and lock counts of the block, step-major, copied to the (mu, step) outputs
-    # when the block ends: one write stream instead of two per mu value
-    crr_block = np.empty((chunk, n_mu))
-    locked_block = np.empty((chunk, n_mu), dtype=np.int64)
-    d = delta_start
+    a = _aligned_zeros(n_pad * b)
+    part = _aligned_zeros(6 * CLASSES * b)  # the partial sums of one pass, [sum, class, cell]
+    sums = _aligned_zeros(n_mu * b)
+    phi = np.empty((n_mu, chunk + n_pad - 1))
+    locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
+    beta_v = _loadb(beta, 0)
+    area_v = _loadb(area, 0)
+    load_v = _loadb(load, 0)
+    target = load_v / area_v
+    d = _loadb(delta_start, 0)
+    d_prev = d
     for n in range(n_steps):
-        first = n + 1  # road sample under slot k = -k_a: c_n - k_a, with c_n = k_a + 1 + n
+        first = n + 1
         last = first + n_slots
-        o = n % chunk  # the window's first sample in the factor table
+        o = n % chunk
         if o == 0:
             _friction_factors(z, dx, mu, first, phi, locked)
-        w_off = first if rolling else 0
-        zn = road[first:last]
-        wn = w[w_off:w_off + n_slots]
-        # Relaxation and offsets a_k = h_k - z_j + beta w_prev (+inf when void), and the
-        # active set of the load function at the warm start, in one pass.
-        count = 0
-        total = 0.0
-        for i in range(n_slots):
-            ai = h[i] - zn[i] + beta * wn[i]
-            a[i] = ai
-            active = ai < d
-            count += active
-            total += ai if active else 0.0
-        d = _newton(a, target, d, count, total)  # Eq. 3
-        # F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A; Eq. 4 for
-        # the first mu and the moment in the same pass.
-        phi0 = phi[0, o:o + n_slots]
-        sn = slope[first:last]
-        total = 0.0
-        acc = 0.0
-        acc_s = 0.0
-        damped = 0.0
-        released = 0.0
-        stored = 0.0
-        in_contact = 0
-        for i in range(n_slots):
-            ai = a[i]
-            u = max(d - ai, 0.0)
-            in_contact += u > 0.0
-            f = area * u
-            force[i] = f
-            total += f
-            acc += f * phi0[i]
-            acc_s += f * sn[i]
-            # a void element (a = +inf) has its state reset: it leaves the rubber
-            w_old = wn[i]
-            rubber = ai < math.inf
-            w_new = beta * w_old + u if rubber else 0.0
-            dw = w_new - w_old
-            damped += dw * dw if rubber else 0.0
-            released += 0.0 if rubber else w_old * w_old
-            stored += w_new * w_new
-            wn[i] = w_new
+        guess = d + (d - d_prev) if n > 1 else d  # as in _roll
+        d_prev = d
+        count, total = _batch_offsets(h, road, first, w, rolling, sample_rows, beta_v, guess,
+                                      a, part)
+        d, in_contact = _batch_newton(a, target, guess, count, total, part)
+        total, acc, acc_s, damped, released, stored = _batch_update(
+            a, w, rolling, sample_rows, phi[0, o:o + n_pad], slope, first, d, area_v,
+            beta_v, part, voids)
         if rolling:  # the element on sample `first` leaves the window with its state
-            released += wn[0] * wn[0]
-        moment = 0.0
+            leaving = _loadb(w, ((first % CLASSES) * sample_rows + first // CLASSES) * b)
+            released = released + leaving * leaving
         if with_moment:
-            for i in range(n_slots):
-                moment += force[i] * h_slope[i]
-        delta_t[n] = d
-        load_t[n] = total
-        damped_t[n] = damped
-        released_t[n] = released
-        stored_t[n] = stored
-        slope_t[n] = acc_s / load
-        moment_t[n] = moment / load
-        contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
-        # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
-        sums[0] = acc
-        _tangential_sums(force, phi, o, sums)
+            moment = _batch_dot(a, h_slope, part)  # a holds F now
+        else:
+            moment = _splatb(0.0)
+        _put(delta_t, n, n_steps, d)
+        _put(load_t, n, n_steps, total)
+        _put(damped_t, n, n_steps, damped)
+        _put(released_t, n, n_steps, released)
+        _put(stored_t, n, n_steps, stored)
+        _put(slope_t, n, n_steps, acc_s / load_v)
+        _put(moment_t, n, n_steps, moment / load_v)
+        _put(contact_t, n, n_steps,
+             in_contact / _splatb(rubber_below[last] - rubber_below[first]))
+        _store(sums, 0, acc)
+        _batch_tangential(a, phi, o, part, sums)
         for q in range(n_mu):
-            acc = sums[q]
-            n_locked = 0
+            out = q * n_steps + n
+            _put(crr_t, out, per_cell, _loadb(sums, q * b) / load_v)
             if locked[q, o + n_slots] != locked[q, o]:
                 for i in range(n_slots):
-                    if force[i] > 0.0 and locked[q, o + i + 1] != locked[q, o + i]:
-                        n_locked += 1
-            locked_block[o, q] = n_locked
-            crr_block[o, q] = acc / load if n_locked == 0 else math.nan
-        if o == chunk - 1 or n == n_steps - 1:
-            start = n - o
-            for q in range(n_mu):
-                for i in range(o + 1):
-                    crr_t[q, start + i] = crr_block[i, q]
-                    locked_t[q, start + i] = locked_block[i, q]
+                    if locked[q, o + i + 1] != locked[q, o + i]:
+                        fi = ((i % CLASSES) * n_rows + i // CLASSES) * b
+                        for c in range(b):
+                            if a[fi + c] > 0.0:  # F_k of slot i
+                                locked_t[out + c * per_cell] += 1
+                for c in range(b):
+                    if locked_t[out + c * per_cell] > 0:
+                        crr_t[out + c * per_cell] = math.nan
 
 
 # ---------------------------------------------------------------------------------------
-# Section 2: driver
+# Section 3: drivers
 # ---------------------------------------------------------------------------------------
 
 
 CHUNK = 1024  # steps per block of the Eq. 2 factor table
+
+
+def padded_window(h, h_slope):
+    """h and h' padded to a multiple of ``CLASSES`` slots with slots never in contact."""
+    n_pad = -(-h.shape[0] // CLASSES) * CLASSES
+    hp = np.full(n_pad, np.inf)
+    hp[:h.shape[0]] = h
+    sp = np.zeros(n_pad)
+    sp[:h.shape[0]] = h_slope
+    return hp, sp
+
+
+def _outputs(n_mu, n_steps, cells=None):
+    """The per-step output arrays; with ``cells``, one leading row per cell."""
+    lead = () if cells is None else (cells,)
+    out = {k: np.empty(lead + ((n_mu, n_steps) if k == "crr" else (n_steps,)))
+           for k in ("crr", "delta", "load", "moment", "contact", "damped", "released",
+                     "stored", "slope")}
+    out["locked"] = np.zeros(lead + (n_mu, n_steps), dtype=np.int64)
+    return out
+
+
+_ORDER = ("crr", "delta", "load", "moment", "contact", "locked", "damped", "released",
+          "stored", "slope")
 
 
 def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start, n_steps,
@@ -311,22 +1154,38 @@ def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_sta
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
     half_slots = (h.shape[0] - 1) // 2
-    n_mu = mu.shape[0]
-    out = {
-        "crr": np.empty((n_mu, n_steps)),
-        "delta": np.empty(n_steps),
-        "load": np.empty(n_steps),
-        "moment": np.empty(n_steps),
-        "contact": np.empty(n_steps),
-        "locked": np.empty((n_mu, n_steps), dtype=np.int64),
-        "damped": np.empty(n_steps),
-        "released": np.empty(n_steps),
-        "stored": np.empty(n_steps),
-        "slope": np.empty(n_steps),
-    }
-    _roll(z, np.ascontiguousarray(h), np.ascontiguousarray(h_slope),
-          np.ascontiguousarray(void), mu, float(dx), bool(rolling), float(beta), float(area),
-          float(load), int(half_slots), float(delta_start), int(chunk),
-          out["crr"], out["delta"], out["load"], out["moment"], out["contact"], out["locked"],
-          out["damped"], out["released"], out["stored"], out["slope"])
+    hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
+    out = _outputs(mu.shape[0], n_steps)
+    _roll(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
+          bool(rolling), float(beta), float(area), float(load), int(half_slots),
+          float(delta_start), int(chunk), *(out[k] for k in _ORDER))
     return out
+
+
+def run_batch_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start,
+                     n_steps, chunk=CHUNK):
+    """The batched time loop for up to ``BATCH`` cells; one :func:`run_kernel` dict per cell.
+
+    ``beta``, ``area``, ``load`` and ``delta_start`` hold one value per cell; everything
+    else is shared. Fewer than ``BATCH`` cells are padded with copies of the first, whose
+    results are dropped. Each returned dict equals ``run_kernel`` on that cell, bit for bit.
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    mu = np.ascontiguousarray(mu, dtype=np.float64)
+    per_cell = [np.atleast_1d(np.asarray(x, dtype=np.float64)) for x in (beta, area, load,
+                                                                          delta_start)]
+    n_cells = per_cell[0].shape[0]
+    if not 1 <= n_cells <= BATCH or any(x.shape != (n_cells,) for x in per_cell):
+        raise ValueError(f"run_batch_kernel takes 1..{BATCH} cells, one value each of beta, "
+                         f"area, load and delta_start; got shapes "
+                         f"{[x.shape for x in per_cell]}.")
+    lanes = [np.concatenate([x, np.full(BATCH - n_cells, x[0])]) for x in per_cell]
+    half_slots = (h.shape[0] - 1) // 2
+    hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
+    n_mu = mu.shape[0]
+    out = _outputs(n_mu, n_steps, BATCH)
+    _roll_batch(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
+                bool(rolling), *lanes[:3], int(half_slots), lanes[3], int(chunk),
+                *(out[k].reshape(-1) for k in _ORDER))
+    cells = [{k: out[k][c] for k in _ORDER} for c in range(n_cells)]
+    return cells

@@ -19,12 +19,15 @@ import numpy as np
 from . import metadata
 from .contact import Window, contact_window
 from .errors import ParameterError, ProfileError, RRMWarning
-from .kernel import run_kernel
+from .kernel import BATCH, run_batch_kernel, run_kernel
 from .params import PARAMETERS, REQUIRED, check
 
 KINEMATICS = PARAMETERS["kinematics"].choices
 GEOMETRIES = PARAMETERS["geometry"].choices
 MIN_HALF_SLOTS_WARN = 20
+# Longest profile one call takes [samples]: the per-step outputs cost about 100 bytes a
+# sample (1 GB at the limit); 500 m at dx = 0.05 mm.
+MAX_PROFILE_SAMPLES = 10_000_000
 
 
 @dataclass
@@ -191,6 +194,12 @@ def plan_cell(n_samples, dx, params, window=None):
     grooves : tuple of int or None
         (P, G) in samples, or None without a tread pattern.
     """
+    if n_samples > MAX_PROFILE_SAMPLES:
+        raise ProfileError(
+            f"the profile has {n_samples} samples ({n_samples * dx:.6g} m at dx = {dx!r} m), "
+            f"more than the limit of {MAX_PROFILE_SAMPLES}: cut it into shorter profiles "
+            "(x_range) or resample it to a coarser dx."
+        )
     if window is None:
         window = window_for(dx, **{k: params[k] for k in (
             "radius", "width", "load", "K", "K_static", "geometry", "contact_length")})
@@ -202,6 +211,15 @@ def plan_cell(n_samples, dx, params, window=None):
             RRMWarning, stacklevel=4,
         )
     grooves = _grooves(dx, params["groove_pitch"], params["groove_width"], window.n_slots)
+    k_dx = params["K"] * dx
+    relax = 5.0 * params["C"] * params["speed"] / k_dx if k_dx > 0.0 else math.inf
+    if not relax < MAX_PROFILE_SAMPLES:  # the warm-up alone outgrows any profile
+        raise ProfileError(
+            f"the warm-up needs 5 C V / (K dx) = {relax:.3g} steps (C = {params['C']!r}, "
+            f"speed = {params['speed']!r}, K = {params['K']!r}, dx = {dx!r}), more than the "
+            f"longest profile ({MAX_PROFILE_SAMPLES} samples): lower C or the speed, or "
+            "raise K."
+        )
     n_warm = warm_steps(window.n_slots, dx, K=params["K"], C=params["C"],
                         speed=params["speed"])
     if window.n_steps(n_samples) - n_warm < window.n_slots:
@@ -344,14 +362,24 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     )
 
 
+def _start(setup: Setup) -> float:
+    """Warm start of the first load-balance solve: delta0 (0 when L_c replaced step 1)."""
+    delta0 = setup.window.delta0
+    return delta0 if math.isfinite(delta0) else 0.0
+
+
+def _kernel_steps(setup: Setup) -> dict:
+    """The one-cell kernel's per-step outputs for ``setup``."""
+    w = setup.window
+    return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
+                      setup.beta, setup.area, setup.load, _start(setup), setup.n_steps)
+
+
 def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
     """Run step 2 on a prepared :class:`Setup` (``engine="numpy"`` runs the slow reference)."""
     w = setup.window
     if engine == "kernel":
-        start = w.delta0 if math.isfinite(w.delta0) else 0.0
-        steps = run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx,
-                           setup.rolling, setup.beta, setup.area, setup.load, start,
-                           setup.n_steps)
+        steps = _kernel_steps(setup)
     elif engine == "numpy":
         from .reference import roll_reference
 
@@ -363,6 +391,133 @@ def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
     else:
         raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
     return _reduce(setup, steps, keep_steps)
+
+
+# --- many cells of one profile: the batched kernel -------------------------------------
+# A batch gives each cell the bits run() gives it (rrm_fast/kernel.py: both time loops
+# sum in one fixed order), so a sweep may batch freely.
+
+MIN_BATCH = 5  # fewer compatible cells than this run one by one: a batch costs as much
+#                as BATCH cells, about 5 one-cell runs (NOTES.md, "Batched kernel")
+BATCH_BYTES = 1 << 30  # at most this much memory for the per-step outputs of one batch
+
+
+class _Contents:
+    """A small integer per distinct array content: identity first, then equality."""
+
+    def __init__(self):
+        self._by_id = {}
+        self._by_probe = {}
+        self._count = 0
+
+    def __call__(self, arr) -> int:
+        hit = self._by_id.get(id(arr))
+        if hit is not None and hit[0] is arr:
+            return hit[1]
+        probe = (arr.shape, arr.dtype.str, arr[::max(1, arr.size // 32)].tobytes())
+        same = self._by_probe.setdefault(probe, [])
+        for other, index in same:
+            if np.array_equal(other, arr):
+                break
+        else:
+            index = self._count
+            self._count += 1
+            same.append((arr, index))
+        self._by_id[id(arr)] = (arr, index)
+        return index
+
+
+def _batch_key(setup: Setup, contents: _Contents) -> tuple:
+    """What the cells of one batch share: road, window, tread, kinematics, mu_loc."""
+    w = setup.window
+    return (contents(setup.z), setup.dx, setup.rolling, w.half_slots, w.h.tobytes(),
+            w.h_slope.tobytes(), contents(setup.void), setup.mu.tobytes(), setup.n_steps)
+
+
+def batch_groups(setups, width=BATCH) -> list:
+    """Indices of ``setups`` in batches that the batched kernel can run together.
+
+    Cells share a batch when they share the profile (heights and dx), the window (k_a,
+    h_k, h'(xi_k)), the tread (void samples), the kinematics and the mu_loc list; their
+    K, C, speed and load may differ (each lane has its own beta, A, W/A and warm start;
+    n_warm only enters the reduction). A different window means a different batch:
+    padding the smaller window with slots never in contact would move its slots to
+    other partial sums (and its steps to other tire centres), so its bits would change.
+    A compatible set larger than ``width`` is cut into consecutive batches of ``width``.
+    Batches come in the order of their first cell, cells in their order in ``setups``.
+
+    Returns
+    -------
+    list of list of int
+    """
+    if not 1 <= width <= BATCH:
+        raise ParameterError(f"width = {width!r}: a batch holds 1 to {BATCH} cells.")
+    contents = _Contents()
+    open_batches = {}
+    groups = []
+    for i, setup in enumerate(setups):
+        key = _batch_key(setup, contents)
+        group = open_batches.get(key)
+        if group is None or len(group) == width:
+            group = open_batches[key] = []
+            groups.append(group)
+        group.append(i)
+    return groups
+
+
+def _batch_bytes(setup: Setup) -> int:
+    """Memory of a batch's per-step outputs (BATCH lanes, padding ones included) [bytes]."""
+    return BATCH * setup.n_steps * 8 * (8 + 2 * setup.mu.size)
+
+
+def batch_steps(setups) -> list:
+    """Per-step outputs of compatible setups (one batch of :func:`batch_groups`).
+
+    Runs the batched kernel when it pays (at least ``MIN_BATCH`` cells, outputs within
+    ``BATCH_BYTES``), otherwise the one-cell kernel cell by cell: either way each dict is
+    the one :func:`run` reduces for that setup, bit for bit. Pass each to
+    :func:`reduce_steps`.
+    """
+    setups = list(setups)
+    if not 1 <= len(setups) <= BATCH:
+        raise ParameterError(f"{len(setups)} setups: a batch holds 1 to {BATCH} cells "
+                             "(group them with batch_groups).")
+    contents = _Contents()
+    key = _batch_key(setups[0], contents)
+    for i, s in enumerate(setups[1:], 1):
+        if _batch_key(s, contents) != key:
+            raise ParameterError(
+                f"setups[{i}] cannot share a batch with setups[0]: a batch needs one profile, "
+                "window, tread, kinematics and mu_loc list (group them with batch_groups).")
+    if len(setups) < MIN_BATCH or _batch_bytes(setups[0]) > BATCH_BYTES:
+        return [_kernel_steps(s) for s in setups]
+    s0 = setups[0]
+    w = s0.window
+    return run_batch_kernel(s0.z, w.h, w.h_slope, s0.void, s0.mu, s0.dx, s0.rolling,
+                            [s.beta for s in setups], [s.area for s in setups],
+                            [s.load for s in setups], [_start(s) for s in setups],
+                            s0.n_steps)
+
+
+def reduce_steps(setup: Setup, steps: dict, keep_steps=False) -> Result:
+    """MODEL.md "Averaging" of one cell's per-step outputs: the :class:`Result` of run()."""
+    return _reduce(setup, steps, keep_steps)
+
+
+def run_batch(setups, keep_steps=False, width=BATCH) -> list:
+    """``[run(s, keep_steps) for s in setups]``, bit for bit, compatible cells batched.
+
+    The setups are grouped by :func:`batch_groups`; each group runs through
+    :func:`batch_steps` and each cell is reduced as soon as its group is done (warnings
+    of the reduction come group by group). Returns the Results in the order of
+    ``setups``.
+    """
+    setups = list(setups)
+    results = [None] * len(setups)
+    for group in batch_groups(setups, width):
+        for i, steps in zip(group, batch_steps([setups[i] for i in group])):
+            results[i] = _reduce(setups[i], steps, keep_steps)
+    return results
 
 
 def compute(z, dx, *, timeseries=False, engine="kernel", **params) -> Result:

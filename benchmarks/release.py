@@ -1,0 +1,167 @@
+"""This tree against a previous release, end to end, in one run (``python -m benchmarks.release``).
+
+Absolute times on a shared VM drift from run to run, so each figure is measured for both
+trees in the same run, alternating, and reported as medians with their ratio. The
+previous release is checked out into a temporary folder (``git worktree`` of a commit,
+default the first release, 8cf0aa0) and run from there with ``PYTHONPATH``; both trees use
+the same installed dependencies.
+
+Figures: the default config (``configs/grid.yaml``) end to end on its default local
+cluster; the 24,000-value grid of the throughput issue (4 surrogate profiles of 1 m at
+0.05 mm, 10 K x 60 C x 10 mu_loc) on 1 and 2 workers; and kernel element-steps per second
+with one and with ten mu_loc on the WS preset (0.2 m). Results go to
+``benchmarks/release.md`` with ``--write``, else they are printed only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import textwrap
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+FIRST_RELEASE = "8cf0aa0"
+
+LARGE_GRID = """
+output: large.nc
+model: {kinematics: patch, geometry: deformed}
+tire: {radius: 0.029, width: 0.060, load: 130.67, speed: 4.31}
+rubber: {K: 3.0e8, C: 1.0e4}
+profiles:
+  - {surrogate: E1, length: 1.0, dx: 5.0e-5, seed: 1}
+  - {surrogate: E2, length: 1.0, dx: 5.0e-5, seed: 1}
+  - {surrogate: A, length: 1.0, dx: 5.0e-5, seed: 1}
+  - {surrogate: F, length: 1.0, dx: 5.0e-5, seed: 1}
+sweep:
+  K: {start: 1.0e8, stop: 1.0e9, num: 10, spacing: log}
+  C: {start: 0.0, stop: 6.0e4, num: 60}
+  mu_loc: {start: 0.0, stop: 1.0e-2, num: 10}
+execution: {scheduler: local, workers: WORKERS}
+"""
+
+KERNEL = textwrap.dedent("""
+    import json, sys, time
+    import numpy as np
+    import rrm_fast
+    try:
+        from rrm_fast.model import prepare, run
+    except ImportError:
+        from rrm_fast.simulate import prepare, run
+    rng = np.random.default_rng(0)
+    z = np.cumsum(rng.normal(size=4000)); z -= np.convolve(z, np.ones(101) / 101, "same")
+    z *= 1e-4 / z.std()
+    out = {}
+    for label, mu in (("one_mu", [1e-3]), ("ten_mu", list(np.linspace(0, 1e-2, 10)))):
+        s = prepare(z, 5e-5, **dict(rrm_fast.WS_CONE.kwargs(), mu_loc=mu))
+        run(s)
+        times = []
+        for _ in range(21):
+            t0 = time.perf_counter(); run(s); times.append(time.perf_counter() - t0)
+        work = (z.size - 2 * s.window.half_slots - 2) * s.window.n_slots
+        out[label] = work / sorted(times)[10]
+    print(json.dumps(out))
+""")
+
+
+def checkout(commit: str, where: Path) -> Path:
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), commit],
+                   check=True, capture_output=True)
+    return where
+
+
+def sweep_seconds(tree: Path, config: Path, workers: int | None = None) -> float:
+    """Wall time of ``python -m rrm_fast.sweep CONFIG --fresh --quiet`` run from ``tree``."""
+    args = [sys.executable, "-m", "rrm_fast.sweep", str(config), "--fresh", "--quiet"]
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    t0 = time.perf_counter()
+    run = subprocess.run(args, cwd=tree, env=env, capture_output=True, text=True)
+    seconds = time.perf_counter() - t0
+    if run.returncode != 0:
+        raise RuntimeError(f"{tree}: sweep failed: {run.stderr[-2000:]}")
+    return seconds
+
+
+def kernel_rates(tree: Path) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(tree))
+    run = subprocess.run([sys.executable, "-c", KERNEL], cwd=tree, env=env,
+                         capture_output=True, text=True, check=True)
+    return json.loads(run.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks.release", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--commit", default=FIRST_RELEASE, help="the release to compare with")
+    parser.add_argument("--repeats", type=int, default=3, help="runs per figure and tree")
+    parser.add_argument("--write", action="store_true", help="write benchmarks/release.md")
+    args = parser.parse_args(argv)
+    scratch = Path(tempfile.mkdtemp(prefix="rrm_release_"))
+    old = checkout(args.commit, scratch / "old")
+    trees = {"previous": old, "current": ROOT}
+    configs = {}
+    for tree_name, tree in trees.items():
+        for workers in (1, 2):
+            path = scratch / f"large_{tree_name}_{workers}.yaml"
+            path.write_text(LARGE_GRID.replace("WORKERS", str(workers))
+                            .replace("large.nc", str(scratch / f"large_{tree_name}.nc")))
+            configs[tree_name, workers] = path
+        default = scratch / f"default_{tree_name}.yaml"
+        default.write_text((tree / "configs" / "grid.yaml").read_text()
+                           .replace("../out/grid.nc", str(scratch / f"grid_{tree_name}.nc"))
+                           .replace("../rrm_fast/data", str(tree / "rrm_fast" / "data")))
+        configs[tree_name, "default"] = default
+    results = {name: {"default": [], "large_1": [], "large_2": []} for name in trees}
+    rates = {name: [] for name in trees}
+    try:
+        for _ in range(args.repeats):  # alternate the trees so drift hits both alike
+            for name, tree in trees.items():
+                results[name]["default"].append(sweep_seconds(tree, configs[name, "default"]))
+                for w in (1, 2):
+                    results[name][f"large_{w}"].append(
+                        sweep_seconds(tree, configs[name, w]))
+                rates[name].append(kernel_rates(tree))
+                print(name, {k: round(v[-1], 2) for k, v in results[name].items()},
+                      flush=True)
+    finally:
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)],
+                       capture_output=True)
+    med = {n: {k: statistics.median(v) for k, v in r.items()} for n, r in results.items()}
+    eps = {n: {k: statistics.median(r[k] for r in rs) for k in ("one_mu", "ten_mu")}
+           for n, rs in rates.items()}
+    p, c = med["previous"], med["current"]
+    lines = [
+        f"Measured by `python -m benchmarks.release` against {args.commit}, medians of "
+        f"{args.repeats} alternating runs, on {os.cpu_count()} cores.",
+        "",
+        "| figure | previous | current | current / previous |",
+        "|---|---|---|---|",
+        f"| default config end to end [s] | {p['default']:.2f} | {c['default']:.2f} | "
+        f"{c['default'] / p['default']:.2f} |",
+        f"| 24,000-value grid, 1 worker [s] | {p['large_1']:.1f} | {c['large_1']:.1f} | "
+        f"{c['large_1'] / p['large_1']:.2f} |",
+        f"| 24,000-value grid, 2 workers [s] | {p['large_2']:.1f} | {c['large_2']:.1f} | "
+        f"{c['large_2'] / p['large_2']:.2f} |",
+        f"| 2 workers / 1 worker speed-up | {p['large_1'] / p['large_2']:.2f} | "
+        f"{c['large_1'] / c['large_2']:.2f} | |",
+        f"| one-cell kernel, one mu [element-steps/s] | {eps['previous']['one_mu']:.3g} | "
+        f"{eps['current']['one_mu']:.3g} | {eps['current']['one_mu'] / eps['previous']['one_mu']:.2f} |",
+        f"| one-cell kernel, ten mu / one mu [time] | "
+        f"{eps['previous']['one_mu'] / eps['previous']['ten_mu']:.2f} | "
+        f"{eps['current']['one_mu'] / eps['current']['ten_mu']:.2f} | |",
+    ]
+    text = "\n".join(lines)
+    print(text)
+    if args.write:
+        (ROOT / "benchmarks" / "release.md").write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
