@@ -13,6 +13,10 @@ from rrm_fast.profiles.io import MAX_FILE_BYTES, captif_paths, load_profile
 from rrm_fast.profiles.texture import TextureMeasures, iso_spacing, texture_measures
 from rrm_fast.profiles.synth import chip_profile, sine_profile, square_profile, synthetic_profile
 from rrm_fast.profiles.surrogates import SURROGATES, SurrogateSpec, surrogate
+from rrm_fast.profiles.areal import (ArealProfile, ArealTexture, areal_texture,
+                                     chip_seal_surface, clean_areal, detrend_plane,
+                                     load_areal, stack_lines, strip, surrogate_areal,
+                                     synthetic_areal, tined_surface)
 
 __all__ = [
     "Profile",
@@ -34,4 +38,17 @@ __all__ = [
     "surrogate",
     "SURROGATES",
     "SurrogateSpec",
+    # areal (3-D) surfaces
+    "ArealProfile",
+    "ArealTexture",
+    "load_areal",
+    "stack_lines",
+    "clean_areal",
+    "detrend_plane",
+    "strip",
+    "areal_texture",
+    "synthetic_areal",
+    "tined_surface",
+    "chip_seal_surface",
+    "surrogate_areal",
 ]
