@@ -170,6 +170,29 @@ def scaling(repeats):
     }
 
 
+def arms_case(name, length, n_arms, repeats):
+    """Element-steps/s against the number of Maxwell arms: one-cell run and run_batch.
+
+    Arms of equal stiffness (K / n each), tau log-uniform from 1e-2 dt to 10 dt (one arm:
+    tau = dt). With arms, run_batch runs the cells one by one (the batched
+    loop has no arms); without, it batches ``BATCH`` cells.
+    """
+    z = road(length)
+    kw = CASES[name]
+    dt = DX / kw["speed"]
+    prony = [(kw["K"] / n_arms, dt * 10.0 ** (-2.0 + 3.0 * i / (n_arms - 1) if n_arms > 1
+                                              else 0.0)) for i in range(n_arms)] or None
+    setups = [prepare(z, DX, **dict(kw, mu_loc=[1e-3], C=kw["C"] * c, prony=prony))
+              for c in (1.0, 0.0, 0.3, 2.0, 1.0, 0.5, 0.1, 0.8)[:BATCH]]
+    s0 = setups[0]
+    work = s0.n_steps * s0.window.n_slots
+    t_one, _ = timed(lambda: run(s0), repeats)
+    t_batch, _ = timed(lambda: run_batch(setups), repeats)
+    return {"case": name, "length_m": length, "arms": n_arms, "slots": s0.window.n_slots,
+            "one_cell_s": t_one, "one_cell_eps": work / t_one,
+            "run_batch_eps": len(setups) * work / t_batch}
+
+
 def markdown(res) -> str:
     m = res["machine"]
     lines = [
@@ -211,6 +234,17 @@ def markdown(res) -> str:
         cost = res["batch_mu_cost"]
         lines += ["", "In the batch ten mu values cost " + ", ".join(
             f"{v:.2f}x one ({c})" for c, v in cost.items()) + "."]
+    if res.get("arms"):
+        lines += ["", "Maxwell arms (MODEL.md \"Generalised tread rubber\"): element-steps/s "
+                      "against the arm count, one mu, run() of one cell and run_batch() of "
+                      f"{BATCH} cells (cells with arms run one by one there).", "",
+                  "| case | arms | one-cell run [element-steps/s] | vs 0 arms | "
+                  "run_batch [element-steps/s] |", "|---|---|---|---|---|"]
+        base = {k["case"]: k["one_cell_eps"] for k in res["arms"] if k["arms"] == 0}
+        for k in res["arms"]:
+            lines.append(
+                f"| {k['case']} ({k['length_m']:g} m) | {k['arms']} | {k['one_cell_eps']:.3g} "
+                f"| {k['one_cell_eps'] / base[k['case']]:.2f} | {k['run_batch_eps']:.3g} |")
     if "sweep" in res:
         lines += ["", res["sweep"]["markdown"]]
     return "\n".join(lines) + "\n"
@@ -267,6 +301,11 @@ def main(argv=None):
         / next(k["batch_s"] for k in long if k["case"] == case and k["n_mu"] == 1)
         for case in CASES
     }
+    res["arms"] = []
+    for n_arms in (0, 1, 3, 8):
+        k = arms_case("ws_cone", 0.2 if args.quick else args.length / 4, n_arms, args.repeats)
+        res["arms"].append(k)
+        print(json.dumps(k), flush=True)
     if not args.no_sweep:
         from .sweep_bench import sweep_figures
 

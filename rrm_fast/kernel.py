@@ -681,6 +681,198 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
                     locked_t[q, start + i] = locked_block[i, q]
 
 
+# --- the generalised element: Maxwell arms (MODEL.md "Generalised tread rubber") ---------
+# A separate time loop, so that the Kelvin-Voigt loop above keeps its code (and speed)
+# exactly. The arms' stresses sigma_q are state like w: a flat array, arm q's row at
+# q * stride, indexed by slot (``patch``) or by road sample (``rolling``) as w is. The
+# window sums keep the documented order; the arm terms of an element add into its lane's
+# accumulator in arm order.
+
+@njit(nogil=True)
+def _arm_free(wn, sig, at, stride, n_arms, c_w, neg_alpha, i):
+    """w_free = ((C/dt + sum gamma) w_prev - sum alpha sigma_prev) / k_eff at slots i..i+3.
+
+    ``c_w`` = (C/dt + sum gamma) / k_eff (a vector), ``neg_alpha[q]`` = -alpha_q / k_eff.
+    """
+    wf = c_w * _load4(wn, i)
+    for q in range(n_arms):
+        wf = _fma(_splat4(neg_alpha[q]), _load4(sig, at + q * stride + i), wf)
+    return wf
+
+
+@njit(nogil=True)
+def _arms_offsets(h, zn, wn, sig, at, stride, n_arms, c_w, neg_alpha, d, a, wf):
+    """a_k = h_k - z_j + w_free into ``a`` (w_free into ``wf``), and the warm start's sums."""
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    c0, t0, c1, t1 = zero, zero, zero, zero
+    for i in range(0, a.shape[0], CLASSES):
+        f0 = _arm_free(wn, sig, at, stride, n_arms, c_w, neg_alpha, i)
+        f1 = _arm_free(wn, sig, at, stride, n_arms, c_w, neg_alpha, i + 4)
+        a0 = (_load4(h, i) - _load4(zn, i)) + f0
+        a1 = (_load4(h, i + 4) - _load4(zn, i + 4)) + f1
+        _store(wf, i, f0)
+        _store(wf, i + 4, f1)
+        _store(a, i, a0)
+        _store(a, i + 4, a1)
+        c0, t0 = _active_sums(a0, dv, c0, t0)
+        c1, t1 = _active_sums(a1, dv, c1, t1)
+    return _hsum(c0 + c1), _hsum(t0 + t1)
+
+
+@njit(nogil=True)
+def _arms_element(a, w_prev, wf, phi0, s, d, area, sig, at, stride, arm, sums):
+    """:func:`_element_update` of the generalised element at slots i..i+3 (``at`` = row of i).
+
+    w = w_free + max(0, g - w_free) on rubber (0 on a void); every arm's stress
+    sigma = alpha sigma_prev + gamma (w - w_prev) stored in place (0 on a void). ``arm``
+    = (n_arms, alpha, gamma, phi1, k phi2, 1 / (2 K_i)); ``sums`` are those of
+    :func:`_element_update` plus the arms' dissipation and stored energy per unit area:
+    on rubber dw (phi1 sigma_prev + K_i phi2 dw) (the arm's work over the step, w linear
+    in time) minus the change of its spring's energy; over a void the released spring
+    energy sigma_prev^2 / (2 K_i).
+    """
+    n_arms, alpha, gamma, phi1, kphi2, half_inv_k = arm
+    zero = _fill(a, 0.0)
+    inf = _fill(a, math.inf)
+    g = d - a
+    u = _where_gt(g, zero, g, zero)
+    f = area * u
+    w_new = _where_lt(a, inf, wf + u, zero)
+    dw = w_new - w_prev
+    total, crr0, slope, damped, released, stored, arms, arms_stored = sums
+    for q in range(n_arms):
+        o = at + q * stride
+        sp = _load4(sig, o)
+        sn = _where_lt(a, inf, _fma(_splat4(alpha[q]), sp, _splat4(gamma[q]) * dw), zero)
+        _store(sig, o, sn)
+        hk = _splat4(half_inv_k[q])
+        work = dw * _fma(_splat4(phi1[q]), sp, _splat4(kphi2[q]) * dw)
+        spring = (sn * sn - sp * sp) * hk
+        arms = _where_lt(a, inf, arms + (work - spring), _fma(sp * sp, hk, arms))
+        arms_stored = _fma(sn * sn, hk, arms_stored)
+    return f, w_new, (
+        total + f,
+        _fma(f, phi0, crr0),
+        _fma(f, s, slope),
+        _where_lt(a, inf, _fma(dw, dw, damped), damped),
+        _where_lt(a, inf, released, _fma(w_prev, w_prev, released)),
+        _fma(w_new, w_new, stored),
+        arms,
+        arms_stored,
+    )
+
+
+@njit(nogil=True)
+def _arms_update(a, wn, wf, phi0, sn, d, area, sig, at, stride, arm, force):
+    """:func:`_window_update` of the generalised element; eight sums."""
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    s0 = (zero, zero, zero, zero, zero, zero, zero, zero)
+    s1 = s0
+    for i in range(0, a.shape[0], CLASSES):
+        f, w_new, s0 = _arms_element(_load4(a, i), _load4(wn, i), _load4(wf, i),
+                                     _load4(phi0, i), _load4(sn, i), dv, area, sig, at + i,
+                                     stride, arm, s0)
+        _store(force, i, f)
+        _store(wn, i, w_new)
+        j = i + 4
+        f, w_new, s1 = _arms_element(_load4(a, j), _load4(wn, j), _load4(wf, j),
+                                     _load4(phi0, j), _load4(sn, j), dv, area, sig, at + j,
+                                     stride, arm, s1)
+        _store(force, j, f)
+        _store(wn, j, w_new)
+    return (_hsum(s0[0] + s1[0]), _hsum(s0[1] + s1[1]), _hsum(s0[2] + s1[2]),
+            _hsum(s0[3] + s1[3]), _hsum(s0[4] + s1[4]), _hsum(s0[5] + s1[5]),
+            _hsum(s0[6] + s1[6]), _hsum(s0[7] + s1[7]))
+
+
+@njit(nogil=True, cache=True)
+def _roll_arms(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, half_slots,
+               delta_start, chunk, alpha, gamma, k_eff, phi1, kphi2, half_inv_k, crr_t,
+               delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
+               stored_t, slope_t, arms_t, arms_stored_t):
+    """:func:`_roll` for the generalised element: Kelvin-Voigt pair plus Maxwell arms.
+
+    Differs from :func:`_roll` in the element only (MODEL.md "Generalised tread rubber"):
+    ``c_w`` = (C/dt + sum gamma) / k_eff replaces beta, ``area`` = l dx k_eff, and per arm
+    ``alpha``, ``gamma`` [N m-3] (float64[m], from ``reference.prony_step``), with
+    ``phi1``, ``kphi2`` = K_i phi2, ``half_inv_k`` = 1 / (2 K_i) for the energy audit.
+    Extra outputs per step: ``arms_t``, the arms' dissipation (dashpot work, and spring
+    energy released by voids and by the element leaving the window in ``rolling``)
+    [J m-2], and ``arms_stored_t``, their spring energy after the step [J m-2].
+    """
+    n_slots = 2 * half_slots + 1
+    n_pad = h.shape[0]
+    n_mu = crr_t.shape[0]
+    n_steps = crr_t.shape[1]
+    n_arms = alpha.shape[0]
+    target = load / area
+    road, rubber_below, slope = _road_arrays(z, void, dx, n_pad)
+    stride = z.shape[0] + n_pad if rolling else n_pad
+    w = np.zeros(stride)
+    sig = np.zeros(n_arms * stride)
+    neg_alpha = np.empty(n_arms)
+    for q in range(n_arms):
+        neg_alpha[q] = -alpha[q] / k_eff
+    arm = (n_arms, alpha, gamma, phi1, kphi2, half_inv_k)
+    with_moment = False
+    for i in range(n_slots):
+        with_moment |= h_slope[i] != 0.0
+    a = np.empty(n_pad)
+    wf = np.empty(n_pad)
+    force = np.empty(n_pad)
+    sums = np.empty(n_mu)
+    phi = np.empty((n_mu, chunk + n_pad - 1))
+    locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
+    c_w_v = _splat4(c_w)
+    area_v = _splat4(area)
+    d = delta_start
+    d_prev = d
+    for n in range(n_steps):
+        first = n + 1
+        last = first + n_slots
+        o = n % chunk
+        if o == 0:
+            _friction_factors(z, dx, mu, first, phi, locked)
+        w_off = first if rolling else 0
+        wn = w[w_off:w_off + n_pad]
+        guess = d + (d - d_prev) if n > 1 else d
+        d_prev = d
+        count, total = _arms_offsets(h, road[first:first + n_pad], wn, sig, w_off, stride,
+                                     n_arms, c_w_v, neg_alpha, guess, a, wf)
+        d, in_contact = _window_newton(a, target, guess, count, total)  # Eq. 3
+        total, acc, acc_s, damped, released, stored, arm_loss, arm_stored = _arms_update(
+            a, wn, wf, phi[0, o:o + n_pad], slope[first:first + n_pad], d, area_v, sig,
+            w_off, stride, arm, force)
+        if rolling:  # the element on sample `first` leaves the window with its states
+            released += wn[0] * wn[0]
+            for q in range(n_arms):
+                s_out = sig[q * stride + first]
+                arm_loss += s_out * s_out * half_inv_k[q]
+        moment = _window_dot(force, h_slope) if with_moment else 0.0
+        delta_t[n] = d
+        load_t[n] = total
+        damped_t[n] = damped
+        released_t[n] = released
+        stored_t[n] = stored
+        slope_t[n] = acc_s / load
+        moment_t[n] = moment / load
+        contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
+        arms_t[n] = arm_loss
+        arms_stored_t[n] = arm_stored
+        sums[0] = acc
+        _window_tangential(force, phi, o, sums)
+        for q in range(n_mu):
+            n_locked = 0
+            if locked[q, o + n_slots] != locked[q, o]:
+                for i in range(n_slots):
+                    if force[i] > 0.0 and locked[q, o + i + 1] != locked[q, o + i]:
+                        n_locked += 1
+            locked_t[q, n] = n_locked
+            crr_t[q, n] = sums[q] / load if n_locked == 0 else math.nan
+
+
 # --- generic versions for windows of any length (rrm_fast.areal uses them) ---------------
 # These let LLVM reassociate their sums (FAST): fast, but the summation order is the
 # compiler's, so they are not used by _roll / _roll_batch, whose bits must agree.
@@ -1189,3 +1381,27 @@ def run_batch_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, del
                 *(out[k].reshape(-1) for k in _ORDER))
     cells = [{k: out[k][c] for k in _ORDER} for c in range(n_cells)]
     return cells
+
+
+def run_arms_kernel(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, delta_start,
+                    n_steps, alpha, gamma, k_eff, phi1, kphi2, half_inv_k, chunk=CHUNK):
+    """:func:`run_kernel` for the generalised element (Maxwell arms; :func:`_roll_arms`).
+
+    ``c_w`` = (C/dt + sum gamma) / k_eff takes beta's place, ``area`` = l dx k_eff; the
+    per-arm arrays are float64[m]. The dict has the keys of :func:`run_kernel` plus
+    ``arms`` and ``arms_stored`` (N_s,), per unit area [J m-2].
+    """
+    z = np.ascontiguousarray(z, dtype=np.float64)
+    mu = np.ascontiguousarray(mu, dtype=np.float64)
+    half_slots = (h.shape[0] - 1) // 2
+    hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
+    out = _outputs(mu.shape[0], n_steps)
+    out["arms"] = np.empty(n_steps)
+    out["arms_stored"] = np.empty(n_steps)
+    per_arm = [np.ascontiguousarray(x, dtype=np.float64)
+               for x in (alpha, gamma, phi1, kphi2, half_inv_k)]
+    _roll_arms(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
+               bool(rolling), float(c_w), float(area), float(load), int(half_slots),
+               float(delta_start), int(chunk), per_arm[0], per_arm[1], float(k_eff),
+               *per_arm[2:], *(out[k] for k in _ORDER), out["arms"], out["arms_stored"])
+    return out

@@ -19,8 +19,10 @@ import numpy as np
 from . import metadata
 from .contact import Window, contact_window
 from .errors import ParameterError, ProfileError, RRMWarning
-from .kernel import BATCH, run_batch_kernel, run_kernel
+from .kernel import BATCH, run_arms_kernel, run_batch_kernel, run_kernel
 from .params import PARAMETERS, REQUIRED, check
+from .reference import _phi1, _phi2, prony_step
+from .rubber import RUBBERS, Arrhenius, Rubber, WLF, check_prony, shift_factor
 
 KINEMATICS = PARAMETERS["kinematics"].choices
 GEOMETRIES = PARAMETERS["geometry"].choices
@@ -54,8 +56,141 @@ class Result:
 
 
 @dataclass(frozen=True)
+class Arms:
+    """The Maxwell arms of the generalised element at the step dt (MODEL.md "Generalised
+    tread rubber"), already shifted to the temperature.
+
+    ``alpha``, ``gamma`` [N m-3] as :func:`rrm_fast.reference.prony_step` gives them;
+    ``k_eff`` = K + C/dt + sum gamma [N m-3] (A = l dx k_eff); ``c_w`` = (C/dt + sum gamma)
+    / k_eff, the factor of w_prev in w_free; ``phi1``, ``kphi2`` and ``half_inv_k`` the
+    energy audit's constants per arm (the arm's work over a step, w linear in time, is
+    dw (phi1 sigma_prev + kphi2 dw); its spring holds sigma^2 half_inv_k).
+    """
+
+    K: tuple  # K_i [N m-3]
+    tau: tuple  # tau_i at the temperature [s]
+    alpha: np.ndarray
+    gamma: np.ndarray
+    k_eff: float
+    c_w: float
+    phi1: np.ndarray
+    kphi2: np.ndarray
+    half_inv_k: np.ndarray
+
+    @property
+    def pairs(self) -> list:
+        """The arms as (K_i, tau_i) pairs, for the numpy version."""
+        return list(zip(self.K, self.tau))
+
+
+def arms_for(prony, *, K, C, dx, speed):
+    """The :class:`Arms` of shifted, checked (K_i, tau_i) pairs; None without arms."""
+    if not prony:
+        return None
+    dt = dx / speed
+    k_i, tau, alpha, gamma = prony_step(prony, dt)
+    damping = C / dt + gamma.sum()
+    k_eff = K + damping  # as reference.roll_reference: K + C/dt + sum gamma
+    x = dt / tau
+    return Arms(tuple(float(k) for k in k_i), tuple(float(t) for t in tau), alpha, gamma,
+                float(k_eff), float(damping / k_eff), _phi1(x), k_i * _phi2(x),
+                1.0 / (2.0 * k_i))
+
+
+# The keywords of the generalised tread rubber (simulate, compute, prepare).
+RUBBER_KEYS = ("prony", "temperature", "wlf", "arrhenius")
+
+
+def _shift_law(wlf, arrhenius):
+    """The time-temperature shift law from ``wlf`` / ``arrhenius``, or None."""
+    if wlf is not None and arrhenius is not None:
+        raise ParameterError("give one shift law, wlf=(C1, C2, T_ref) or arrhenius=(E_a, "
+                             "T_ref), not both.")
+    for name, law, parts in (("wlf", WLF, "(C1 [1], C2 [K], T_ref [K])"),
+                             ("arrhenius", Arrhenius, "(E_a [J mol-1], T_ref [K])")):
+        value = wlf if name == "wlf" else arrhenius
+        if value is None:
+            continue
+        if isinstance(value, (WLF, Arrhenius)):
+            if not isinstance(value, law):
+                raise ParameterError(f"{name} = {value!r} is not a {law.__name__} law.")
+            value = tuple(getattr(value, f) for f in law.__dataclass_fields__)
+        n = len(law.__dataclass_fields__)
+        try:
+            numbers_ = tuple(float(v) for v in value)
+        except (TypeError, ValueError):
+            numbers_ = ()
+        if (len(numbers_) != n or not all(math.isfinite(v) for v in numbers_)
+                or numbers_[-1] <= 0.0 or any(isinstance(v, bool) for v in value)):
+            raise ParameterError(f"{name} = {value!r}: give {n} finite numbers {parts}, "
+                                 "T_ref > 0.")
+        if name == "wlf" and numbers_[1] <= 0.0:
+            raise ParameterError(f"wlf = {value!r}: C2 must be > 0 [K].")
+        return law(*numbers_)
+    return None
+
+
+def shifted_rubber(C, prony=None, temperature=None, wlf=None, arrhenius=None):
+    """The rubber at ``temperature``: (C [N s m-3], arms ((K_i, tau_i), ...), a_T, attrs).
+
+    MODEL.md "Generalised tread rubber": with a shift law (WLF or Arrhenius), C and every
+    tau_i are multiplied by a_T (1 exactly at T_ref); stiffnesses are not. ``temperature``
+    [K] needs a shift law; a shift law without a temperature is the reference state.
+    ``attrs`` describe the rubber for a result (values at the temperature).
+    """
+    arms = check_prony(prony)
+    law = _shift_law(wlf, arrhenius)
+    attrs = {}
+    a_t = 1.0
+    if temperature is not None:
+        if law is None:
+            raise ParameterError(
+                f"temperature = {temperature!r} K needs a shift law: give wlf=(C1, C2, T_ref) "
+                "or arrhenius=(E_a, T_ref) (temperature moves C and every tau_i by a_T), or "
+                "leave temperature out.")
+        a_t = shift_factor(law, temperature)
+        attrs.update(temperature=float(temperature), shift_factor=a_t)
+    if isinstance(law, WLF):
+        attrs["wlf"] = [law.C1, law.C2, law.T_ref]
+    elif isinstance(law, Arrhenius):
+        attrs["arrhenius"] = [law.E_a, law.T_ref]
+    if a_t != 1.0:
+        C = C * a_t
+        arms = tuple((k, t * a_t) for k, t in arms)
+    if arms:
+        attrs.update(prony_K=[k for k, _ in arms], prony_tau=[t for _, t in arms])
+    return C, arms, a_t, attrs
+
+
+def _with_rubber(rubber, params, given):
+    """Fill K, C, prony and the shift law of ``params``/``given`` from a Rubber not given."""
+    if rubber is None:
+        return
+    if isinstance(rubber, str):
+        if rubber not in RUBBERS:
+            raise ParameterError(f"rubber = {rubber!r} is not a preset: choose one of "
+                                 f"{', '.join(sorted(RUBBERS))} or pass an rrm_fast.Rubber.")
+        rubber = RUBBERS[rubber]
+    if not isinstance(rubber, Rubber):
+        raise ParameterError(f"rubber = {rubber!r}: give an rrm_fast.Rubber or a preset name "
+                             f"({', '.join(sorted(RUBBERS))}).")
+    params.setdefault("K", rubber.K)
+    params.setdefault("C", rubber.C)
+    if given.get("prony") is None:
+        given["prony"] = rubber.prony
+    if (given.get("wlf") is None and given.get("arrhenius") is None
+            and rubber.shift is not None):
+        given["wlf" if isinstance(rubber.shift, WLF) else "arrhenius"] = rubber.shift
+
+
+@dataclass(frozen=True)
 class Setup:
-    """Validated inputs of one simulation and the derived step-2 quantities."""
+    """Validated inputs of one simulation and the derived step-2 quantities.
+
+    ``arms`` holds the Maxwell arms of the generalised element (None: the Kelvin-Voigt
+    element, today's code path); ``params["C"]`` is the dashpot at the temperature;
+    ``rubber_attrs`` describe the rubber (temperature, a_T, arms) for a result.
+    """
 
     z: np.ndarray
     dx: float
@@ -68,6 +203,8 @@ class Setup:
     load: float
     n_warm: int
     params: dict
+    arms: Arms | None = None
+    rubber_attrs: dict = field(default_factory=dict)
 
     @property
     def n_steps(self) -> int:
@@ -140,9 +277,16 @@ def check_parameters(params: dict) -> dict:
     return out
 
 
-def warm_steps(n_slots: int, dx: float, *, K, C, speed) -> int:
-    """n_warm = N_w + ceil(5 C V / (K dx) - 1e-9) (MODEL.md "Averaging")."""
-    return n_slots + math.ceil(5.0 * C * speed / (K * dx) - 1e-9)
+def warm_steps(n_slots: int, dx: float, *, K, C, speed, taus=()) -> int:
+    """n_warm = N_w + ceil(5 C V / (K dx) - 1e-9) (MODEL.md "Averaging").
+
+    With Maxwell arms (their relaxation times ``taus`` [s]) the longest relaxation time
+    counts: N_w + ceil(5 max(C/K, tau_i) V / dx - 1e-9) ("Generalised tread rubber").
+    """
+    relax = 5.0 * C * speed / (K * dx)
+    if len(taus):
+        relax = max(relax, 5.0 * max(taus) * speed / dx)
+    return n_slots + math.ceil(relax - 1e-9)
 
 
 def window_for(dx, *, radius, width, load, K, K_static, geometry, contact_length) -> Window:
@@ -172,7 +316,7 @@ def window_key(dx, params):
             params["K_static"], params["geometry"], params["contact_length"])
 
 
-def plan_cell(n_samples, dx, params, window=None):
+def plan_cell(n_samples, dx, params, window=None, taus=()):
     """Every check of a cell that needs no heights: step 1, grooves, profile length.
 
     Parameters
@@ -186,6 +330,9 @@ def plan_cell(n_samples, dx, params, window=None):
     window : Window, optional
         The cell's step-1 window when the caller has it already (cells that share
         :func:`_window_key` share it).
+    taus : sequence of float, optional
+        Relaxation times tau_i [s] of the Maxwell arms at the temperature (the longest
+        sets the warm-up); ``params["C"]`` is then the dashpot at the temperature.
 
     Returns
     -------
@@ -213,6 +360,13 @@ def plan_cell(n_samples, dx, params, window=None):
     grooves = _grooves(dx, params["groove_pitch"], params["groove_width"], window.n_slots)
     k_dx = params["K"] * dx
     relax = 5.0 * params["C"] * params["speed"] / k_dx if k_dx > 0.0 else math.inf
+    if len(taus) and not 5.0 * max(taus) * params["speed"] / dx < MAX_PROFILE_SAMPLES:
+        raise ProfileError(
+            f"the warm-up needs 5 tau V / dx = {5.0 * max(taus) * params['speed'] / dx:.3g} "
+            f"steps for the slowest Maxwell arm (tau = {max(taus)!r} s at this temperature, "
+            f"speed = {params['speed']!r}, dx = {dx!r}), more than the longest profile "
+            f"({MAX_PROFILE_SAMPLES} samples): drop arms slower than the test (a spring "
+            "added to K acts the same) or roll faster.")
     if not relax < MAX_PROFILE_SAMPLES:  # the warm-up alone outgrows any profile
         raise ProfileError(
             f"the warm-up needs 5 C V / (K dx) = {relax:.3g} steps (C = {params['C']!r}, "
@@ -221,7 +375,7 @@ def plan_cell(n_samples, dx, params, window=None):
             "raise K."
         )
     n_warm = warm_steps(window.n_slots, dx, K=params["K"], C=params["C"],
-                        speed=params["speed"])
+                        speed=params["speed"], taus=taus)
     if window.n_steps(n_samples) - n_warm < window.n_slots:
         need = 2 * k_a + 2 + n_warm + window.n_slots
         raise ProfileError(
@@ -234,12 +388,17 @@ def plan_cell(n_samples, dx, params, window=None):
     return window, n_warm, grooves
 
 
-def prepare(z, dx, *, checked=False, window=None, **params):
+def prepare(z, dx, *, checked=False, window=None, prony=None, temperature=None, wlf=None,
+            arrhenius=None, rubber=None, **params):
     """Validate every argument, run step 1 and derive the step-2 constants (a :class:`Setup`).
 
     ``checked=True`` skips the per-value checks of the heights and the parameters (the
     sweep has made them once, in the client); the checks that combine values always run.
+    ``prony``, ``temperature``, ``wlf``, ``arrhenius`` and ``rubber`` are those of
+    :func:`simulate` (always checked); without arms and temperature the Setup is today's.
     """
+    given = {"prony": prony, "wlf": wlf, "arrhenius": arrhenius}
+    _with_rubber(rubber, params, given)
     if checked:
         z = np.ascontiguousarray(z, dtype=np.float64)
         dx = float(dx)
@@ -249,7 +408,14 @@ def prepare(z, dx, *, checked=False, window=None, **params):
         dx = _positive_dx(dx)
         params = check_parameters(params)
         z = check_heights(z)
-    window, n_warm, grooves = plan_cell(z.size, dx, params, window)
+    rubber_attrs = {}
+    arms = ()
+    if (given["prony"] is not None or temperature is not None or given["wlf"] is not None
+            or given["arrhenius"] is not None):
+        params["C"], arms, _, rubber_attrs = shifted_rubber(
+            params["C"], given["prony"], temperature, given["wlf"], given["arrhenius"])
+    window, n_warm, grooves = plan_cell(z.size, dx, params, window,
+                                        taus=[t for _, t in arms])
     void = np.zeros(z.size)
     if grooves is not None:
         pitch, groove = grooves
@@ -261,8 +427,11 @@ def prepare(z, dx, *, checked=False, window=None, **params):
     mu = params.pop("mu_loc")
     if params["K_static"] is None:
         params["K_static"] = K
+    arm_setup = arms_for(arms, K=K, C=C, dx=dx, speed=speed)
+    if arm_setup is not None:
+        area = params["width"] * dx * arm_setup.k_eff
     return Setup(z, dx, mu, window, void, params["kinematics"] == "rolling", beta, area,
-                 params["load"], n_warm, params)
+                 params["load"], n_warm, params, arm_setup, rubber_attrs)
 
 
 def _grooves(dx, groove_pitch, groove_width, n_slots):
@@ -305,14 +474,28 @@ def energy_steps(setup: Setup, steps: dict) -> tuple[np.ndarray, np.ndarray]:
     ``rolling``, a state reset over a void) takes l dx K C / (2 C + K dt) w^2 with it, the
     damper's share of its free relaxation. The stored energy is l dx K w^2 / 2 summed
     over the window.
+
+    With Maxwell arms ("Generalised tread rubber") their dissipation and spring energy per
+    unit area (``steps["arms"]``, ``steps["arms_stored"]``) add l dx times themselves, and
+    a released state takes its whole elastic energy l dx K w^2 / 2 (with its arms'
+    sigma_i^2 / (2 K_i), in ``steps["arms"]``): out of contact the element relaxes at zero
+    force, so its free relaxation dissipates all it stores (the continuous-time sum; the
+    Kelvin-Voigt factor K C / (2 C + K dt) holds for w <- beta w only, and with C = 0 it
+    would drop the spring energy the arms hold compressed: crr_dissipation on a flat
+    rolling + circle road then fell 3-8 % short of crr_moment).
     """
     p = setup.params
     dt = setup.dx / p["speed"]
     patch = p["width"] * setup.dx
     damper = patch * p["C"] / dt
+    stored = 0.5 * patch * p["K"] * steps["stored"]
+    if "arms" in steps:
+        dissipated = (damper * steps["damped"] + 0.5 * patch * p["K"] * steps["released"]
+                      + patch * steps["arms"])
+        return dissipated, stored + patch * steps["arms_stored"]
     released = patch * p["K"] * p["C"] / (2.0 * p["C"] + p["K"] * dt)
     dissipated = damper * steps["damped"] + released * steps["released"]
-    return dissipated, 0.5 * patch * p["K"] * steps["stored"]
+    return dissipated, stored
 
 
 def batch_sem(series: np.ndarray, block: int) -> np.ndarray:
@@ -371,6 +554,12 @@ def _start(setup: Setup) -> float:
 def _kernel_steps(setup: Setup) -> dict:
     """The one-cell kernel's per-step outputs for ``setup``."""
     w = setup.window
+    arms = setup.arms
+    if arms is not None:
+        return run_arms_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx,
+                               setup.rolling, arms.c_w, setup.area, setup.load, _start(setup),
+                               setup.n_steps, arms.alpha, arms.gamma, arms.k_eff, arms.phi1,
+                               arms.kphi2, arms.half_inv_k)
     return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
                       setup.beta, setup.area, setup.load, _start(setup), setup.n_steps)
 
@@ -387,7 +576,8 @@ def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
         steps = roll_reference(setup.z, setup.dx, h=w.h, h_slope=w.h_slope,
                                rubber=setup.void == 0.0, mu=setup.mu, rolling=setup.rolling,
                                K=p["K"], C=p["C"], width=p["width"], load=p["load"],
-                               speed=p["speed"], n_steps=setup.n_steps)
+                               speed=p["speed"], n_steps=setup.n_steps,
+                               prony=setup.arms.pairs if setup.arms is not None else ())
     else:
         raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
     return _reduce(setup, steps, keep_steps)
@@ -431,7 +621,8 @@ def _batch_key(setup: Setup, contents: _Contents) -> tuple:
     """What the cells of one batch share: road, window, tread, kinematics, mu_loc."""
     w = setup.window
     return (contents(setup.z), setup.dx, setup.rolling, w.half_slots, w.h.tobytes(),
-            w.h_slope.tobytes(), contents(setup.void), setup.mu.tobytes(), setup.n_steps)
+            w.h_slope.tobytes(), contents(setup.void), setup.mu.tobytes(), setup.n_steps,
+            setup.arms is None)
 
 
 def batch_groups(setups, width=BATCH) -> list:
@@ -489,7 +680,10 @@ def batch_steps(setups) -> list:
             raise ParameterError(
                 f"setups[{i}] cannot share a batch with setups[0]: a batch needs one profile, "
                 "window, tread, kinematics and mu_loc list (group them with batch_groups).")
-    if len(setups) < MIN_BATCH or _batch_bytes(setups[0]) > BATCH_BYTES:
+    # Cells with Maxwell arms run one by one (the batched loop has no arms yet); they
+    # never share a batch with Kelvin-Voigt cells (_batch_key).
+    if (len(setups) < MIN_BATCH or _batch_bytes(setups[0]) > BATCH_BYTES
+            or setups[0].arms is not None):
         return [_kernel_steps(s) for s in setups]
     s0 = setups[0]
     w = s0.window
@@ -565,9 +759,10 @@ def to_dataset(result: Result, params: dict | None = None):
     return metadata.annotate(ds)
 
 
-def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patch",
-             geometry="deformed", K_static=None, contact_length=None, groove_pitch=None,
-             groove_width=0.0, timeseries=False):
+def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
+             kinematics="patch", geometry="deformed", K_static=None, contact_length=None,
+             groove_pitch=None, groove_width=0.0, timeseries=False, prony=None,
+             temperature=None, wlf=None, arrhenius=None, rubber=None):
     """Roll a tire over a road profile and return its rolling resistance (the RRM).
 
     Parameters
@@ -583,9 +778,11 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
     speed : float
         Rolling speed V [m s-1].
     K : float
-        Rubber stiffness per unit area and compression [N m-3].
+        Rubber stiffness per unit area and compression [N m-3] (the long-time stiffness
+        with Maxwell arms). Required unless ``rubber`` gives it.
     C : float
         Rubber viscosity, Kelvin-Voigt dashpot [N s m-3]; 0 for an elastic tread.
+        Required unless ``rubber`` gives it; at ``temperature`` it is multiplied by a_T.
     mu_loc : float or sequence of float
         Local friction coefficients [1]; all are evaluated in the same pass.
     kinematics : {"patch", "rolling"}
@@ -600,6 +797,19 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
         Tread pattern [m]; road sample j meets rubber iff (j mod P) >= G.
     timeseries : bool
         Also return the per-step ``crr_t``, ``delta_t`` and ``load_t`` over all steps.
+    prony : sequence of (float, float), optional
+        Maxwell arms (K_i [N m-3], tau_i [s]) in parallel with (K, C): the generalised
+        element of MODEL.md "Generalised tread rubber". None or empty: Kelvin-Voigt.
+    temperature : float, optional
+        Rubber temperature [K]; needs ``wlf`` or ``arrhenius``. C and every tau_i are
+        multiplied by the shift factor a_T (1 exactly at T_ref).
+    wlf : (C1, C2, T_ref), optional
+        WLF shift: log10 a_T = -C1 (T - T_ref) / (C2 + T - T_ref), C2 and T_ref in K.
+    arrhenius : (E_a, T_ref), optional
+        Arrhenius shift: ln a_T = (E_a / R) (1/T - 1/T_ref), E_a [J mol-1], T_ref [K].
+    rubber : rrm_fast.Rubber or str, optional
+        A compound (or the name of one in ``rrm_fast.RUBBERS``) that fills K, C, prony and
+        the shift law where they are not given.
 
     Returns
     -------
@@ -607,18 +817,24 @@ def simulate(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="pat
         ``crr``, ``crr_std``, ``locked_steps``, ``status`` over ``mu_loc``; the 0-d
         ``crr_moment``, ``contact_fraction``, ``delta_mean``; attributes ``half_slots``,
         ``n_warm``, ``n_avg``, ``delta0`` and the inputs (every parameter but mu_loc, the
-        coordinate; K_static filled in, None values left out).
+        coordinate; K_static filled in, None values left out; C at the temperature);
+        with a rubber model also ``temperature``, ``shift_factor``, ``wlf`` or
+        ``arrhenius``, and ``prony_K``, ``prony_tau`` (tau_i at the temperature).
 
     Raises
     ------
     rrm_fast.RRMError
         For any invalid argument, before compiled code runs.
     """
-    setup = prepare(z, dx, radius=radius, width=width, load=load, speed=speed, K=K, C=C,
+    rubber_kw = {k: v for k, v in (("K", K), ("C", C)) if v is not None}
+    setup = prepare(z, dx, radius=radius, width=width, load=load, speed=speed,
                     mu_loc=mu_loc, kinematics=kinematics, geometry=geometry,
                     K_static=K_static, contact_length=contact_length,
-                    groove_pitch=groove_pitch, groove_width=groove_width)
-    return to_dataset(run(setup, keep_steps=timeseries), setup.params)
+                    groove_pitch=groove_pitch, groove_width=groove_width, prony=prony,
+                    temperature=temperature, wlf=wlf, arrhenius=arrhenius, rubber=rubber,
+                    **rubber_kw)
+    return to_dataset(run(setup, keep_steps=timeseries),
+                      dict(setup.params, **setup.rubber_attrs))
 
 
 def contact_forces(z, dx, step=None, **params):
@@ -650,7 +866,8 @@ def contact_forces(z, dx, step=None, **params):
     out = roll_reference(setup.z[:stop], setup.dx, h=w.h, h_slope=w.h_slope,
                          rubber=setup.void[:stop] == 0.0, mu=setup.mu, rolling=setup.rolling,
                          K=p["K"], C=p["C"], width=p["width"], load=p["load"],
-                         speed=p["speed"], n_steps=step + 1, record_step=step)
+                         speed=p["speed"], n_steps=step + 1, record_step=step,
+                         prony=setup.arms.pairs if setup.arms is not None else ())
     j = np.arange(step + 1, step + 2 * k_a + 2)
     delta = float(out["delta"][step])
     return {

@@ -15,14 +15,15 @@ from __future__ import annotations
 
 import csv
 import math
+import numbers
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .errors import ParameterError
 
-__all__ = ["Rubber", "WLF", "Arrhenius", "layer_stiffness", "check_prony", "RUBBERS",
-           "WS_KV", "GENERIC_TREAD"]
+__all__ = ["Rubber", "WLF", "Arrhenius", "layer_stiffness", "check_prony", "shift_factor",
+           "RUBBERS", "WS_KV", "GENERIC_TREAD"]
 
 GAS_CONSTANT = 8.314462618  # J mol-1 K-1
 
@@ -67,6 +68,27 @@ class Arrhenius:
 
     def log10_shift(self, T: float) -> float:
         return self.E_a / GAS_CONSTANT * (1.0 / T - 1.0 / self.T_ref) / math.log(10.0)
+
+
+def shift_factor(law, temperature) -> float:
+    """a_T of the shift law ``law`` (WLF or Arrhenius) at ``temperature`` [K].
+
+    Exactly 1.0 at the law's reference temperature. ParameterError for a temperature that
+    is not a finite number > 0, below WLF's singularity, or whose a_T overflows.
+    """
+    if (isinstance(temperature, bool) or not isinstance(temperature, numbers.Real)
+            or not math.isfinite(temperature) or temperature <= 0.0):
+        raise ParameterError(f"temperature = {temperature!r} K: give a finite absolute "
+                             "temperature > 0 [K] (e.g. 293.15 for 20 degC).")
+    temperature = float(temperature)
+    if temperature == law.T_ref:
+        return 1.0
+    log10_a = law.log10_shift(temperature)
+    if not abs(log10_a) < 300.0:
+        raise ParameterError(
+            f"temperature = {temperature!r} K gives a shift factor a_T = 1e{log10_a:.0f}, "
+            f"out of floating-point range: stay nearer T_ref = {law.T_ref!r} K.")
+    return 10.0 ** log10_a
 
 
 def check_prony(prony, where="prony"):
@@ -136,13 +158,7 @@ class Rubber:
                 f"rubber {self.name!r} has no shift law (wlf or arrhenius): temperature is "
                 "not an input for it. Give a WLF (C1, C2, T_ref) to use temperature."
             )
-        if not (isinstance(temperature, (int, float)) and math.isfinite(temperature)
-                and temperature > 0.0):
-            raise ParameterError(f"temperature = {temperature!r} K: give a finite absolute "
-                                 "temperature > 0 [K] (e.g. 293.15 for 20 degC).")
-        if temperature == self.shift.T_ref:
-            return 1.0
-        return 10.0 ** self.shift.log10_shift(float(temperature))
+        return shift_factor(self.shift, temperature)
 
     def at(self, temperature: float) -> "Rubber":
         """The compound at ``temperature`` [K]: C and every tau_i times a_T, no shift law."""

@@ -24,8 +24,12 @@ def test_every_simulate_keyword_is_registered():
 
     import rrm_fast
 
+    from rrm_fast.model import RUBBER_KEYS
+
     keywords = set(inspect.signature(rrm_fast.simulate).parameters) - {"z", "dx", "timeseries"}
-    assert keywords == set(PARAMETERS)
+    # the structured rubber arguments (a Prony list, a shift law) are checked by
+    # rrm_fast.rubber; every scalar parameter is in the registry
+    assert keywords - set(RUBBER_KEYS) - {"rubber"} == set(PARAMETERS)
 
 
 @pytest.mark.parametrize("name", list(PARAMETERS))
