@@ -1074,6 +1074,9 @@ def prepare_areal(z, dx, *, G=0.0, checked=False, window=None, **params) -> Area
         z = np.ascontiguousarray(z, dtype=np.float64)
         G = float(G)
     line = prepare(z[0], dx, checked=checked, window=window, **params)
+    if line.arms is not None:  # the areal kernels step the Kelvin-Voigt element only
+        raise ParameterError("the areal model takes the Kelvin-Voigt rubber (K, C) only; "
+                             "give a 1-D z for Prony arms.")
     return ArealSetup(line, z, G)
 
 

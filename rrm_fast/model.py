@@ -762,8 +762,11 @@ def to_dataset(result: Result, params: dict | None = None):
 def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
              kinematics="patch", geometry="deformed", K_static=None, contact_length=None,
              groove_pitch=None, groove_width=0.0, timeseries=False, prony=None,
-             temperature=None, wlf=None, arrhenius=None, rubber=None):
+             temperature=None, wlf=None, arrhenius=None, rubber=None, G=0.0):
     """Roll a tire over a road profile and return its rolling resistance (the RRM).
+
+    A 2-D ``z`` of shape (n_rows, M) runs the areal model (:func:`rrm_fast.areal.
+    simulate_areal`, MODEL.md "Areal (3-D) model"); a 1-D ``z`` the model of the paper.
 
     Parameters
     ----------
@@ -810,6 +813,9 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     rubber : rrm_fast.Rubber or str, optional
         A compound (or the name of one in ``rrm_fast.RUBBERS``) that fills K, C, prony and
         the shift law where they are not given.
+    G : float
+        Transverse shear stiffness of the tread layer [N m-1] coupling the rows of an
+        areal ``z``; must be 0 for a 1-D ``z``.
 
     Returns
     -------
@@ -826,6 +832,22 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     rrm_fast.RRMError
         For any invalid argument, before compiled code runs.
     """
+    if np.ndim(z) == 2:
+        given = [k for k, v in (("prony", prony), ("temperature", temperature), ("wlf", wlf),
+                                ("arrhenius", arrhenius), ("rubber", rubber)) if v]
+        if given:
+            raise ParameterError(f"{', '.join(given)}: the areal model takes the Kelvin-Voigt "
+                                 "rubber (K, C) only; give a 1-D z for Prony arms.")
+        from .areal import simulate_areal
+
+        return simulate_areal(z, dx, radius=radius, width=width, load=load, speed=speed,
+                              K=K, C=C, mu_loc=mu_loc, kinematics=kinematics,
+                              geometry=geometry, K_static=K_static,
+                              contact_length=contact_length, groove_pitch=groove_pitch,
+                              groove_width=groove_width, G=G, timeseries=timeseries)
+    if check("G", G) != 0.0:
+        raise ParameterError(f"G = {G!r} N m-1 couples the rows of an areal surface: give a "
+                             "2-D z of shape (n_rows, M), or G=0 for a profile.")
     rubber_kw = {k: v for k, v in (("K", K), ("C", C)) if v is not None}
     setup = prepare(z, dx, radius=radius, width=width, load=load, speed=speed,
                     mu_loc=mu_loc, kinematics=kinematics, geometry=geometry,

@@ -19,7 +19,7 @@ from typing import Any
 
 from .errors import ParameterError
 
-__all__ = ["Parameter", "PARAMETERS", "REQUIRED", "check", "pint_unit", "Preset",
+__all__ = ["Parameter", "PARAMETERS", "REQUIRED", "check", "excerpt", "pint_unit", "Preset",
            "PRESETS", "WS_CONE", "CAR"]
 
 REQUIRED = "<required>"
@@ -53,6 +53,10 @@ class Parameter:
         Whether None is allowed (it means "computed", e.g. K_static = K).
     example : str
         A typical value, quoted in messages (``"3e8"``).
+    max : float or None
+        Physical upper bound (inclusive) in the SI unit, or None. Far above any real tire
+        or rubber; it keeps step 1 and the kernel away from values that would only
+        exhaust memory or time (a 1e300 m radius, a 1e15 N load).
     """
 
     name: str
@@ -66,6 +70,7 @@ class Parameter:
     default: Any = REQUIRED
     nullable: bool = False
     example: str = ""
+    max: float | None = None
 
     @property
     def categorical(self) -> bool:
@@ -84,21 +89,25 @@ PARAMETERS: dict[str, Parameter] = dict([
        "Step 1", bound="", choices=("deformed", "circle"), default="deformed"),
     _p("mu_loc", "mu_loc", "1", "local friction coefficient", "model", "Step 2 (Eq. 2)",
        bound=">=0", example="1e-3"),
-    _p("radius", "R", "m", "tire radius", "tire", "Inputs", example="0.3"),
-    _p("width", "l", "m", "tire width", "tire", "Inputs", example="0.2"),
-    _p("load", "W", "N", "normal load", "tire", "Inputs", example="4000"),
-    _p("speed", "V", "m s-1", "rolling speed", "tire", "Inputs", example="22"),
+    _p("radius", "R", "m", "tire radius", "tire", "Inputs", example="0.3", max=10.0),
+    _p("width", "l", "m", "tire width", "tire", "Inputs", example="0.2", max=10.0),
+    _p("load", "W", "N", "normal load", "tire", "Inputs", example="4000", max=1.0e8),
+    _p("speed", "V", "m s-1", "rolling speed", "tire", "Inputs", example="22", max=1.0e3),
     _p("K_static", "K_s", "N m-3", "stiffness of the static contact (step 1)", "tire",
-       "Step 1", default=None, nullable=True, example="3e8"),
+       "Step 1", default=None, nullable=True, example="3e8", max=1.0e15),
     _p("contact_length", "L_c", "m", "given apparent contact length", "tire", "Step 1",
-       default=None, nullable=True, example="0.12"),
-    _p("K", "K", "N m-3", "rubber stiffness", "rubber", "Inputs", example="3e8"),
+       default=None, nullable=True, example="0.12", max=10.0),
+    _p("K", "K", "N m-3", "rubber stiffness", "rubber", "Inputs", example="3e8",
+       max=1.0e15),
     _p("C", "C", "N s m-3", "rubber viscosity (Kelvin-Voigt dashpot)", "rubber", "Inputs",
-       bound=">=0", example="1e4"),
+       bound=">=0", example="1e4", max=1.0e12),
     _p("groove_pitch", "P", "m", "tread groove pitch", "tread", "Step 2 (tread)",
-       default=None, nullable=True, example="4e-3"),
+       default=None, nullable=True, example="4e-3", max=10.0),
     _p("groove_width", "G", "m", "tread groove width", "tread", "Step 2 (tread)",
-       bound=">=0", default=0.0, example="1e-3"),
+       bound=">=0", default=0.0, example="1e-3", max=10.0),
+    # areal model only (rrm_fast.areal): 0 for a 1-D profile
+    _p("G", "G_s", "N m-1", "transverse shear stiffness of the tread layer (Pasternak)",
+       "rubber", "Areal (3-D) model", bound=">=0", default=0.0, example="1e4"),
 ])
 
 
@@ -107,6 +116,27 @@ def pint_unit(unit: str) -> str:
     if unit == "1":
         return "dimensionless"
     return "*".join(re.sub(r"^([A-Za-z]+)(-?\d+)$", r"\1**\2", part) for part in unit.split())
+
+
+def excerpt(value, limit: int = 60) -> str:
+    """``repr(value)``, shortened to about ``limit`` characters for a message.
+
+    Messages quote the value they reject; a value from a hostile or broken input can be a
+    megabyte of text or a list expanded from YAML aliases, so only its start is quoted
+    (``reprlib`` also stops descending into nested containers early).
+    """
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxlist, r.maxtuple, r.maxdict, r.maxset = 2, 4, 4, 4, 4
+    r.maxstring = r.maxother = r.maxlong = limit
+    if isinstance(value, int) and value.bit_length() > 3 * limit:
+        return f"<an integer of {int(value.bit_length() * math.log10(2)) + 1} digits>"
+    try:
+        text = r.repr(value)
+    except Exception:  # a repr that raises: name the type only
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= 2 * limit else text[:limit] + "..."
 
 
 def check(name: str, value, where: str | None = None):
@@ -141,21 +171,30 @@ def check(name: str, value, where: str | None = None):
     if p.categorical:
         if not isinstance(value, str) or value not in p.choices:
             raise ParameterError(
-                f"{where} = {value!r} is not one of {', '.join(map(repr, p.choices))} "
+                f"{where} = {excerpt(value)} is not one of {', '.join(map(repr, p.choices))} "
                 f"(default {p.choices[0]!r})."
             )
         return value
     bound = {">0": "> 0", ">=0": ">= 0"}[p.bound]
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(
-            f"{where} = {value!r} is not a number: {name} is a finite real {bound} "
+            f"{where} = {excerpt(value)} is not a number: {name} is a finite real {bound} "
             f"[{p.unit}], e.g. {p.example}."
         )
-    number = float(value)
+    try:
+        number = float(value)
+    except OverflowError:  # an integer beyond the float range
+        number = math.inf if value > 0 else -math.inf
     if not math.isfinite(number) or number < 0.0 or (number == 0.0 and p.bound == ">0"):
         raise ParameterError(
-            f"{where} = {value!r} is not allowed: {name} must be {bound} and finite "
+            f"{where} = {excerpt(value)} is not allowed: {name} must be {bound} and finite "
             f"[{p.unit}], e.g. {p.example}."
+        )
+    if p.max is not None and number > p.max:
+        raise ParameterError(
+            f"{where} = {excerpt(value)} is not allowed: {name} must be <= {p.max:g} [{p.unit}], "
+            f"the physical limit of this model (e.g. {p.example}); check the unit of the "
+            "value."
         )
     return number
 

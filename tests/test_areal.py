@@ -267,4 +267,16 @@ def test_dataset_has_the_1d_variables_and_the_row_shares():
         np.testing.assert_allclose(ds[name], ref[name], rtol=1e-12, atol=1e-300)
     np.testing.assert_allclose(ds["crr_t"], ref["crr_t"], rtol=1e-9, atol=1e-15)
     for key, value in ref.attrs.items():
-        assert ds.attrs[key] == value
+        assert ds.attrs[key] == (1e4 if key == "G" else value), key
+
+
+def test_simulate_dispatches_an_areal_z_and_refuses_shear_on_a_line():
+    z = np.tile(sine_profile(3000), (2, 1))
+    kw = rrm_fast.WS_CONE.kwargs(mu_loc=MU)
+    a = rrm_fast.simulate(z, DX, **kw)
+    b = simulate_areal(z, DX, **kw)
+    assert "crr_row" in a and np.array_equal(a.crr.values, b.crr.values)
+    with pytest.raises(rrm_fast.ParameterError, match="couples the rows"):
+        rrm_fast.simulate(z[0], DX, G=1e3, **kw)
+    with pytest.raises(rrm_fast.ParameterError, match="Kelvin-Voigt"):
+        rrm_fast.simulate(z, DX, prony=[(1e9, 1e-4)], **kw)
