@@ -498,6 +498,9 @@ def energy_steps(setup: Setup, steps: dict) -> tuple[np.ndarray, np.ndarray]:
     return dissipated, stored
 
 
+SEM_BLOCKS = 16  # batch means: the number of blocks once the profile is long enough
+
+
 def batch_sem(series: np.ndarray, block: int) -> np.ndarray:
     """Standard error of the mean of each row by batch means over blocks of ``block`` steps.
 
@@ -520,7 +523,10 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     wedge = locked > 0
     dissipated, stored = energy_steps(setup, steps)
     damping = float(dissipated[n0:].mean()) / (setup.load * setup.dx)
-    block = n0  # one window plus five relaxation lengths, as the warm-up
+    # sixteen blocks, none shorter than the memory of a step (one window plus five
+    # relaxation lengths, the warm-up): blocks that grow with the profile keep the
+    # estimate honest where Crr_n is correlated beyond one block (MODEL.md)
+    block = max(n0, crr_t.shape[1] // SEM_BLOCKS)
     with np.errstate(invalid="ignore"):
         crr = np.where(wedge, np.nan, crr_t.mean(axis=1))
         crr_std = np.where(wedge, np.nan, crr_t.std(axis=1))
@@ -530,7 +536,8 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     if crr_t.shape[1] // block < 2:
         warnings.warn(
             f"crr_sem is undefined: the {crr_t.shape[1]} averaging steps hold fewer than "
-            f"two blocks of {block} steps (one window plus five relaxation lengths). Use a "
+            f"two blocks of {block} steps (the warm-up: one window plus five relaxation "
+            "lengths). Use a "
             f"profile at least {(2 * block - crr_t.shape[1]) * setup.dx:.3g} m longer for "
             "an error bar.", RRMWarning, stacklevel=4)
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
