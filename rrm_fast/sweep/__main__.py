@@ -2,7 +2,10 @@
 
 Exit codes: 0 every cell ran; 1 the file was written but some cells failed (the summary
 says how many and why); 2 bad input (one paragraph on stderr, no traceback, nothing
-computed); 130 interrupted (finished tasks are kept; rerun to resume).
+computed); 3 the dask cluster was lost (its scheduler, or every worker); 4 the output or
+its checkpoint cannot be written (disk full, read-only, ...); 5 another run holds the
+output; 130 interrupted. After 3, 4 and 130 the finished tasks are kept: rerun the same
+command to resume. Every fault is one paragraph on stderr, never a traceback.
 """
 
 from __future__ import annotations
@@ -22,9 +25,13 @@ schedulers:
 checkpoints:
   finished tasks are saved in OUTPUT.parts/ as they arrive; rerunning the same command
   after a crash, Ctrl-C or kill computes only the missing cells. A checkpoint of another
-  config, other profiles or another rrm_fast version is refused unless --fresh.
+  config, other profiles or another rrm_fast version is refused unless --fresh. One run
+  at a time writes an output (an advisory lock next to it; a dead run's is taken over).
 
 exit status: 0 all cells ran; 1 written, some cells failed; 2 bad input; 130 interrupted.
+  3 the dask cluster was lost; 4 the output cannot be written (disk full, read-only);
+  5 another run holds the output (its lock names the pid). After 3, 4 and 130 the
+  finished tasks are kept: rerun the same command to resume.
 
 open the result:
   python -c "import xarray as xr; print(xr.open_dataset('out/grid.nc').crr)"
@@ -56,6 +63,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="how long to wait for a tcp:// scheduler (default 10)")
     parser.add_argument("--fresh", action="store_true",
                         help="discard any checkpoint of this output and start over")
+    parser.add_argument("--max-cells", type=int, metavar="N",
+                        help="accept a grid of up to N cells (kernel calls; default "
+                             "execution.max_cells, 1000000): a larger grid is refused before "
+                             "anything runs")
     parser.add_argument("--dry-run", action="store_true",
                         help="validate everything, print the grid size, task count, "
                              "element-steps and estimated run time; compute nothing")
@@ -94,14 +105,17 @@ def main(argv=None) -> int:
     from rrm_fast.errors import RRMError
 
     from . import store
-    from .execute import KeyboardInterruptWithState, execute, plan
+    from .execute import ClusterLostError, KeyboardInterruptWithState, execute, plan
 
     def err(msg):
         print(msg, file=sys.stderr, flush=True)
 
     try:
+        if args.max_cells is not None and args.max_cells < 1:
+            raise RRMError(f"--max-cells {args.max_cells}: give a positive number of cells.")
         p = plan(args.config, scheduler=args.scheduler, workers=args.workers,
-                 output=args.output, store_profiles=False if args.no_profiles else None)
+                 output=args.output, store_profiles=False if args.no_profiles else None,
+                 max_cells=args.max_cells)
         if args.connect_timeout is not None:
             if args.connect_timeout <= 0:
                 raise RRMError(f"--connect-timeout {args.connect_timeout!r}: give a "
@@ -122,6 +136,15 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         err("rrm_fast.sweep: interrupted before computing; nothing to resume.")
         return 130
+    except ClusterLostError as exc:
+        err(_paragraph(f"rrm_fast.sweep: cluster lost: {exc}"))
+        return 3
+    except store.StorageError as exc:
+        err(_paragraph(f"rrm_fast.sweep: cannot write: {exc}"))
+        return 4
+    except store.OutputBusyError as exc:
+        err(_paragraph(f"rrm_fast.sweep: output busy: {exc}"))
+        return 5
     except RRMError as exc:
         err(_paragraph(f"rrm_fast.sweep: error: {exc}"))
         return 2

@@ -7,12 +7,19 @@ numbers or strings with units (``"15.5 km/h"``), converted with pint and checked
 the parameter's dimension. Unknown keys are errors with a "did you mean" hint; relative
 paths are relative to the config file. Every problem becomes a
 :class:`rrm_fast.errors.ConfigError` naming the key, the value and the fix.
+
+Hostile or broken input is bounded before it costs anything: the file's size, the YAML
+node count *after* alias expansion (a billion-laughs file is refused while it is still a
+few kB), its nesting depth, recursive aliases, the grid size (``execution.max_cells``,
+``--max-cells``), the profile length in samples and the spacing; messages quote at most
+a short excerpt of a value (:func:`rrm_fast.params.excerpt`).
 """
 
 from __future__ import annotations
 
 import csv
 import difflib
+import math
 import os
 import re
 import typing
@@ -25,11 +32,24 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
                       ValidationInfo, field_validator, model_validator)
 
 from rrm_fast.errors import ConfigError
-from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, pint_unit
+from rrm_fast.model import MAX_PROFILE_SAMPLES
+from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, excerpt, pint_unit
 from rrm_fast.profiles.clean import CleaningOptions
 from rrm_fast.profiles.io import READER_OPTIONS
 
-__all__ = ["PARAMETERS", "Parameter", "SweepConfig", "load_config", "to_si"]
+__all__ = ["DEFAULT_MAX_CELLS", "PARAMETERS", "Parameter", "SweepConfig", "load_config",
+           "to_si"]
+
+# Bounds of the input, checked before anything is computed (see the module docstring).
+DEFAULT_MAX_CELLS = 1_000_000  # kernel calls of one sweep; execution.max_cells, --max-cells
+MAX_MU_VALUES = 100  # every cell evaluates all of them in one pass
+MAX_CONFIG_BYTES = 16 * 2**20  # larger point lists belong in a CSV file
+MAX_YAML_NODES = 1_000_000  # after alias expansion
+MAX_YAML_DEPTH = 64
+MAX_VALUE_CHARS = 200  # a number with units is a short string
+MIN_PROFILE_DX = 1e-7  # [m] resampling or surrogate spacing (0.1 um)
+MAX_WORKERS = 1024  # worker processes of a local cluster
+MAX_PROBLEMS = 10  # validation problems quoted in one message
 
 
 # The config's sections and bounds come from the model's registry (rrm_fast.params).
@@ -78,16 +98,31 @@ def to_si(name: str, value: Any, where: str | None = None):
         return check(name, value, where)
     if isinstance(value, bool) or isinstance(value, (list, tuple, dict)):
         raise ValueError(
-            f"{where} = {value!r} is a {type(value).__name__}, not a number [{p.unit}]"
+            f"{where} = {excerpt(value)} is a {type(value).__name__}, not a number [{p.unit}]"
             + (f"; to vary {name}, name it under sweep: ({name}: [a, b, c])."
                if isinstance(value, (list, tuple)) else ".")
         )
     if isinstance(value, str):
+        _short(value, where)
         try:
             value = float(value)
         except ValueError:
             value = _parse_quantity(name, value, where, pint_unit(p.unit), p.unit)
     return check(name, value, where)
+
+
+def _clip(text, limit=120) -> str:
+    """``str(text)``, cut to ``limit`` characters (for exception texts quoted in messages)."""
+    text = str(text)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _short(text, where):
+    """Refuse a value string too long to be a number with units (before parsing it)."""
+    if len(text) > MAX_VALUE_CHARS:
+        raise ValueError(f"{where} = {excerpt(text)} is {len(text)} characters long: a value "
+                         f"is a number or a number with units (at most {MAX_VALUE_CHARS} "
+                         "characters), e.g. \"15.5 km/h\".")
 
 
 def _parse_quantity(name, text, where, unit, si):
@@ -98,14 +133,16 @@ def _parse_quantity(name, text, where, unit, si):
         q = ureg.Quantity(text)
     except Exception as exc:  # pint raises several unrelated types on bad syntax
         raise ValueError(
-            f"{where} = {text!r} cannot be read as a number with units ({exc}); write e.g. "
+            f"{where} = {excerpt(text)} cannot be read as a number with units "
+            f"({_clip(exc)}); write e.g. "
             f"\"3.0e8\" or a quantity like \"15.5 km/h\" (SI unit of {name}: {si})."
         ) from None
     try:
         return float(q.to(unit).magnitude)
     except pint.DimensionalityError:
         raise ValueError(
-            f"{where} = {text!r} has the dimension {q.dimensionality} but {name} is in {si} "
+            f"{where} = {excerpt(text)} has the dimension {q.dimensionality} but {name} is "
+            f"in {si} "
             f"({ureg.Unit(unit).dimensionality}); give a value in {si} or a compatible unit."
         ) from None
 
@@ -166,6 +203,7 @@ class _ProfileEntry(_Strict):
     @classmethod
     def _length(cls, value, info: ValidationInfo):
         if isinstance(value, str):
+            _short(value, info.field_name)
             try:
                 return float(value)
             except ValueError:
@@ -182,6 +220,7 @@ class _ProfileEntry(_Strict):
                 + (f"; it has {', '.join(kinds)}." if kinds else ".")
             )
         kind = kinds[0]
+        self._bounded(kind)
         if kind == "files" and self.set is None:
             raise ValueError("a profile set with 'files' needs a 'set' name "
                              "(the coordinate profile_set).")
@@ -201,6 +240,24 @@ class _ProfileEntry(_Strict):
             self.options()  # a ProfileError (a ValueError) names the option and the fix
         return self
 
+    def _bounded(self, kind):
+        """A spacing and (surrogates) a length that give a profile of bounded size."""
+        if self.dx is not None and not (math.isfinite(self.dx) and self.dx >= MIN_PROFILE_DX):
+            raise ValueError(
+                f"dx = {self.dx!r} m is not allowed: a profile spacing must be finite and >= "
+                f"{MIN_PROFILE_DX:g} m (0.1 um; road profiles are sampled at 10 um and up)."
+            )
+        if kind != "surrogate":
+            return
+        defaults = _surrogate_defaults()
+        length = self.length if self.length is not None else defaults["length"]
+        dx = self.dx if self.dx is not None else defaults["dx"]
+        if not length / dx <= MAX_PROFILE_SAMPLES:  # also inf
+            raise ValueError(
+                f"length = {length!r} m at dx = {dx!r} m is {length / dx:.3g} samples, more "
+                f"than the limit of {MAX_PROFILE_SAMPLES}: shorten the profile or coarsen dx."
+            )
+
     @property
     def kind(self) -> str:
         return "surrogate" if self.surrogate else ("file" if self.file else "files")
@@ -217,6 +274,16 @@ class _ProfileEntry(_Strict):
         given = self.cleaning()
         return CleaningOptions.from_mapping({k: v for k, v in given.items()
                                              if k in CleaningOptions.fields()})
+
+
+def _surrogate_defaults() -> dict:
+    """The length and dx a surrogate entry gets when it does not set them."""
+    import inspect
+
+    from rrm_fast.profiles import surrogate
+
+    return {k: p.default for k, p in inspect.signature(surrogate).parameters.items()
+            if k in ("length", "dx")}
 
 
 def _profile_entry():
@@ -242,18 +309,19 @@ class Execution(_Strict):
     """Where and how the sweep runs (not part of the result's identity)."""
 
     scheduler: str = "local"
-    workers: int | None = Field(default=None, ge=1)
+    workers: int | None = Field(default=None, ge=1, le=MAX_WORKERS)
     dashboard: bool = False
-    connect_timeout: float = Field(default=10.0, gt=0)
-    task_seconds: float = Field(default=1.0, gt=0)
+    connect_timeout: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
+    task_seconds: float = Field(default=1.0, gt=0, allow_inf_nan=False)
+    max_cells: int = Field(default=DEFAULT_MAX_CELLS, ge=1)
 
     @field_validator("scheduler")
     @classmethod
     def _scheduler(cls, value):
-        if value in ("local", "synchronous") or "://" in value:
+        if value in ("local", "synchronous") or ("://" in value and len(value) < 256):
             return value
-        raise ValueError(f"scheduler = {value!r} is not 'local', 'synchronous' or an address "
-                         "like 'tcp://HOST:PORT'.")
+        raise ValueError(f"scheduler = {excerpt(value)} is not 'local', 'synchronous' or an "
+                         "address like 'tcp://HOST:PORT'.")
 
 
 class SweepConfig(_Strict):
@@ -274,6 +342,7 @@ class SweepConfig(_Strict):
     _source: str = PrivateAttr(default="<dict>")
     _axes: dict = PrivateAttr(default_factory=dict)
     _points: dict | None = PrivateAttr(default=None)
+    _max_cells: int = PrivateAttr(default=DEFAULT_MAX_CELLS)
 
     @field_validator("sweep", mode="before")
     @classmethod
@@ -281,19 +350,48 @@ class SweepConfig(_Strict):
         return {} if value is None else value
 
     @model_validator(mode="after")
-    def _axes_and_points(self):
+    def _axes_and_points(self, info: ValidationInfo):
+        # --max-cells (the validation context) overrides execution.max_cells
+        limit = (info.context or {}).get("max_cells") or self.execution.max_cells
+        self._max_cells = self.execution.max_cells = int(limit)
         axes = {}
         for name, spec in self.sweep.items():
             if name not in PARAMETERS:
                 raise ValueError(f"sweep.{name}: {_unknown(name, PARAMETERS, 'parameter')}")
-            axes[name] = _axis_values(name, spec)
+            axes[name] = _axis_values(name, spec, self._max_cells)
         self._axes = axes
         if self.points is not None and not isinstance(self.points, str):
             self._points = _point_columns(self.points, "points", set(axes))
             self._check_complete()
         elif self.points is None:
             self._check_complete()
+        self.check_size()
         return self
+
+    def check_size(self, n_profiles: int = 1) -> int:
+        """The number of cells over ``n_profiles``; ValueError beyond the cell limit.
+
+        Every profile multiplies the cells; mu_loc does not (the kernel evaluates all of
+        its values in one pass), but its length is bounded too.
+        """
+        mu = self._axes.get("mu_loc")
+        if mu is not None and len(mu) > MAX_MU_VALUES:
+            raise ValueError(f"sweep.mu_loc has {len(mu)} values, more than {MAX_MU_VALUES}: "
+                             "every cell evaluates all of them in one pass; split the sweep.")
+        sizes = {k: len(v) for k, v in self._axes.items() if k != "mu_loc"}
+        if self._points:
+            sizes["point"] = len(next(iter(self._points.values())))
+        n = n_profiles * math.prod(sizes.values())
+        if n > self._max_cells:
+            shape = " x ".join([f"profile {n_profiles}"] * (n_profiles > 1)
+                               + [f"{k} {v}" for k, v in sizes.items()])
+            raise ValueError(
+                f"the grid has {n:,} cells ({shape}), more than the limit of "
+                f"{self._max_cells:,} (execution.max_cells): shrink an axis, or raise the "
+                "limit with --max-cells N (or execution.max_cells) if you mean it; "
+                "--dry-run estimates the run time."
+            )
+        return n
 
     def _check_complete(self):
         """Every required parameter has a home value, an axis or a points column."""
@@ -333,7 +431,8 @@ class SweepConfig(_Strict):
     def points_table(self) -> dict[str, list] | None:
         """``points:`` as columns: name -> values (one per point), or None."""
         if isinstance(self.points, str) and self._points is None:
-            self._points = _read_points_csv(self.path(self.points), set(self._axes))
+            self._points = _read_points_csv(self.path(self.points), set(self._axes),
+                                            self._max_cells)
         return self._points
 
     def fixed(self) -> dict[str, Any]:
@@ -354,12 +453,12 @@ class SweepConfig(_Strict):
 
 
 def _unknown(key, allowed, what="key"):
-    close = difflib.get_close_matches(str(key), list(allowed), n=1, cutoff=0.6)
+    close = difflib.get_close_matches(str(key)[:100], list(allowed), n=1, cutoff=0.6)
     hint = f"did you mean {close[0]!r}? " if close else ""
-    return (f"unknown {what} {key!r}: {hint}allowed: {', '.join(map(str, allowed))}.")
+    return (f"unknown {what} {excerpt(key)}: {hint}allowed: {', '.join(map(str, allowed))}.")
 
 
-def _axis_values(name, spec):
+def _axis_values(name, spec, max_cells=DEFAULT_MAX_CELLS):
     where = f"sweep.{name}"
     if isinstance(spec, dict):
         try:
@@ -367,6 +466,12 @@ def _axis_values(name, spec):
         except ValidationError as exc:
             raise ValueError(f"{where}: a range is {{start, stop, num, spacing: linear|log}}; "
                              + "; ".join(_describe(e, Range) for e in exc.errors())) from None
+        if r.num > max_cells:  # before the values are made
+            raise ValueError(
+                f"{where}: num = {r.num:,} values, more than the limit of {max_cells:,} "
+                "cells (execution.max_cells): use fewer values, or raise the limit with "
+                "--max-cells N (or execution.max_cells) if you mean it."
+            )
         start = to_si(name, r.start, f"{where}.start")
         stop = to_si(name, r.stop, f"{where}.stop")
         if PARAMETERS[name].unit is None:
@@ -385,11 +490,11 @@ def _axis_values(name, spec):
                              f"it to use the fixed {PARAMETERS[name].section}.{name}.")
         values = [to_si(name, v, f"{where}[{i}]") for i, v in enumerate(spec)]
         if len(set(values)) != len(values):
-            raise ValueError(f"{where} repeats a value ({spec!r}): each axis value must be "
-                             "unique, or xarray cannot select it.")
+            raise ValueError(f"{where} repeats a value ({excerpt(spec)}): each axis value must "
+                             "be unique, or xarray cannot select it.")
         return values
     raise ValueError(
-        f"{where} = {spec!r}: an axis is a list of values ([a, b, c]) or a range "
+        f"{where} = {excerpt(spec)}: an axis is a list of values ([a, b, c]) or a range "
         f"({{start, stop, num}}); to fix {name}, set it in {PARAMETERS[name].section}: instead."
     )
 
@@ -406,24 +511,40 @@ def _point_columns(rows, where, axis_names):
     columns = {k: [] for k in keys}
     for i, row in enumerate(rows):
         if list(row) != keys and set(row) != set(keys):
-            raise ValueError(f"{where}[{i}] has keys {sorted(row)} but the first point has "
-                             f"{sorted(keys)}: every point must set the same parameters.")
+            raise ValueError(f"{where}[{i}] has keys {excerpt(sorted(map(str, row)))} but the "
+                             f"first point has {excerpt(sorted(map(str, keys)))}: every point "
+                             "must set the same parameters.")
         for k in keys:
             columns[k].append(to_si(k, row[k], f"{where}[{i}].{k}"))
     return columns
 
 
-def _read_points_csv(path, axis_names):
+def _read_points_csv(path, axis_names, max_rows=DEFAULT_MAX_CELLS):
     if not path.is_file():
         raise ConfigError(f"points: the CSV file {str(path)!r} does not exist; give a path "
                           "relative to the config file.")
-    with open(path, newline="") as f:
-        rows = [{k.strip(): (v.strip() if isinstance(v, str) else v) for k, v in r.items()}
-                for r in csv.DictReader(f)]
+    rows = []
+    try:
+        _read_rows(path, rows, max_rows)
+    except (csv.Error, UnicodeDecodeError, OSError) as exc:
+        raise ConfigError(f"points: cannot read the CSV file {str(path)!r}: {_clip(exc)}. "
+                          "Give a CSV file with a header of parameter names.") from None
     try:
         return _point_columns(rows, f"points ({path.name})", axis_names)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
+
+
+def _read_rows(path, rows, max_rows):
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            if len(rows) == max_rows:  # stop reading: the grid would be over the limit
+                raise ConfigError(
+                    f"points: {str(path)!r} has more than {max_rows:,} rows, more than the "
+                    "limit of cells (execution.max_cells): use fewer points, or raise the "
+                    "limit with --max-cells N (or execution.max_cells) if you mean it.")
+            rows.append({str(k).strip(): (v.strip() if isinstance(v, str) else v)
+                         for k, v in r.items()})
 
 
 def _model_at(model, loc):
@@ -460,9 +581,9 @@ def _describe(err, root):
     if err["type"] == "missing":
         return f"{where}: required key is missing."
     if err["type"] in ("model_type", "dict_type") and loc:
-        return f"{where}: expected a mapping (key: value), got {err.get('input')!r}."
+        return f"{where}: expected a mapping (key: value), got {excerpt(err.get('input'))}."
     if where and not msg.startswith(where.split("[")[0]) and not msg.startswith(where):
-        return f"{where}: {msg} (got {err.get('input')!r})" if "input" in err and \
+        return f"{where}: {msg} (got {excerpt(err.get('input'))})" if "input" in err and \
             err["type"] not in ("value_error",) else f"{where}: {msg}"
     return msg
 
@@ -482,7 +603,65 @@ _Loader.add_implicit_resolver(
 )
 
 
-def load_config(source, *, base_dir=None) -> SweepConfig:
+def _load_yaml(text: str, label: str):
+    """Parse ``text`` with :class:`_Loader`, refusing documents that expand without bound.
+
+    Aliases make a YAML graph, not a tree: nine levels of nine aliases are 9^9 values once
+    expanded, which is what pydantic and every message would walk. The composed graph is
+    measured (each node counted as often as it is referenced) before anything is built.
+    """
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(node, label)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
+def _check_expansion(root, label):
+    """Raise ConfigError if the graph below ``root`` is recursive, too deep or too large."""
+    sizes = {}  # id(node) -> nodes of its expansion
+    open_ = set()  # nodes on the current path: meeting one again is a recursive alias
+    stack = [(root, 0, False)]
+    while stack:
+        node, depth, closing = stack.pop()
+        key = id(node)
+        children = _children(node)
+        if closing:
+            open_.discard(key)
+            sizes[key] = 1 + sum(sizes[id(c)] for c in children)
+            if sizes[key] > MAX_YAML_NODES:
+                raise ConfigError(
+                    f"{label}: the YAML expands to more than {MAX_YAML_NODES:,} values "
+                    f"(aliases, line {node.start_mark.line + 1}): a config is a few hundred "
+                    "values; remove the aliases (&/*) that repeat each other, and put long "
+                    "point lists in a CSV file (points: samples.csv).")
+            continue
+        if key in sizes:
+            continue
+        if key in open_:
+            raise ConfigError(f"{label}: line {node.start_mark.line + 1}: a YAML alias refers "
+                              "to a node that contains it (a recursive structure); remove it.")
+        if depth > MAX_YAML_DEPTH:
+            raise ConfigError(f"{label}: line {node.start_mark.line + 1}: the YAML is nested "
+                              f"more than {MAX_YAML_DEPTH} levels deep; a config needs a few.")
+        open_.add(key)
+        stack.append((node, depth, True))
+        stack.extend((c, depth + 1, False) for c in children if id(c) not in sizes)
+
+
+def _children(node):
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def load_config(source, *, base_dir=None, max_cells=None) -> SweepConfig:
     """Read and validate a sweep configuration.
 
     Parameters
@@ -492,6 +671,8 @@ def load_config(source, *, base_dir=None) -> SweepConfig:
     base_dir : str or os.PathLike, optional
         Directory for relative paths of a dict config (default: the current directory;
         for a file, the file's directory).
+    max_cells : int, optional
+        Overrides ``execution.max_cells``, the largest grid accepted (``--max-cells``).
 
     Returns
     -------
@@ -501,41 +682,53 @@ def load_config(source, *, base_dir=None) -> SweepConfig:
     ------
     rrm_fast.errors.ConfigError
         Unreadable file, YAML syntax error (with its line), unknown key (with a "did you
-        mean" hint), wrong type or value (naming the key and the fix).
+        mean" hint), wrong type or value (naming the key and the fix), a document that
+        expands beyond the bounds of the module docstring, a grid over the cell limit.
     """
     if isinstance(source, SweepConfig):
+        if max_cells is not None:
+            source._max_cells = source.execution.max_cells = int(max_cells)
         return source
+    if max_cells is not None and (isinstance(max_cells, bool) or int(max_cells) < 1):
+        raise ConfigError(f"max_cells = {excerpt(max_cells)}: give a positive number of cells.")
     label = "<dict>"
     if isinstance(source, (str, os.PathLike)):
         path = Path(source)
         label = str(path)
+        text = _read_config_text(path, label)
         try:
-            text = path.read_text()
-        except OSError as exc:
-            raise ConfigError(f"cannot read the config file {label!r}: {exc.strerror}. "
-                              "Give the path of a YAML sweep configuration.") from None
-        try:
-            data = yaml.load(text, Loader=_Loader)
+            data = _load_yaml(text, label)
         except yaml.YAMLError as exc:
             mark = getattr(exc, "problem_mark", None)
             line = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
             problem = getattr(exc, "problem", None) or str(exc)
-            raise ConfigError(f"{label}: YAML syntax error{line}: {problem}. Check the "
+            raise ConfigError(f"{label}: YAML syntax error{line}: {_clip(problem)}. Check the "
                               "indentation and quoting around that line.") from None
+        except ConfigError:
+            raise
+        except RecursionError:
+            raise ConfigError(f"{label}: the YAML is nested too deeply to read; a config "
+                              "needs a few levels.") from None
+        except (ValueError, TypeError, OverflowError) as exc:  # a constructor refused a value
+            raise ConfigError(f"{label}: a YAML value cannot be read: {_clip(exc)}.") from None
         base = path.resolve().parent if base_dir is None else Path(base_dir)
     elif isinstance(source, dict):
         data = source
         base = Path(base_dir) if base_dir is not None else Path.cwd()
     else:
-        raise ConfigError(f"config = {source!r}: give a path to a YAML file, a dict or a "
-                          "SweepConfig.")
+        raise ConfigError(f"config = {excerpt(source)}: give a path to a YAML file, a dict or "
+                          "a SweepConfig.")
     if not isinstance(data, dict):
         raise ConfigError(f"{label}: the config must be a mapping of sections (output, "
                           f"tire, rubber, profiles, sweep, ...), got {type(data).__name__}.")
+    context = {"max_cells": int(max_cells)} if max_cells is not None else None
     try:
-        config = SweepConfig.model_validate(data)
+        config = SweepConfig.model_validate(data, context=context)
     except ValidationError as exc:
-        problems = [_describe(e, SweepConfig) for e in exc.errors()]
+        errors = exc.errors()
+        problems = [_describe(e, SweepConfig) for e in errors[:MAX_PROBLEMS]]
+        if len(errors) > MAX_PROBLEMS:
+            problems.append(f"... and {len(errors) - MAX_PROBLEMS} more problem(s)")
         raise ConfigError(f"{label}: invalid config: " + " ".join(
             p if p.endswith(".") else p + "." for p in problems)) from None
     config._base = base
@@ -544,6 +737,24 @@ def load_config(source, *, base_dir=None) -> SweepConfig:
         config.points_table()
         try:
             config._check_complete()
+            config.check_size()
         except ValueError as exc:
             raise ConfigError(f"{label}: invalid config: {exc}") from None
     return config
+
+
+def _read_config_text(path: Path, label: str) -> str:
+    try:
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(
+                f"the config file {label!r} has {size:,} bytes, more than "
+                f"{MAX_CONFIG_BYTES:,}: a config is a few kB; put long point lists in a CSV "
+                "file (points: samples.csv).")
+        return path.read_text()
+    except OSError as exc:
+        raise ConfigError(f"cannot read the config file {label!r}: {exc.strerror}. "
+                          "Give the path of a YAML sweep configuration.") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"the config file {label!r} is not UTF-8 text ({_clip(exc)}): give "
+                          "a YAML sweep configuration.") from None

@@ -12,17 +12,30 @@ prints); :func:`execute` runs a plan's missing tasks and writes the file. Schedu
   tasks carry the profile heights, so no shared disk is needed).
 
 The client is the only writer: it checkpoints each task's results as they arrive and
-writes the final NetCDF file.
+writes the final NetCDF file, holding the output's lock (:class:`store.OutputLock`) from
+before the checkpoint is opened until the file is written.
+
+Faults. A profile's heights are a task of their own (sent once, by value), not scattered
+data, so when the worker holding them dies dask recomputes them like any lost result; a
+task whose worker died is sent again, at most :data:`MAX_SENDS` times (the scheduler
+itself retries it ``distributed.scheduler.allowed-failures`` times per send), and only then
+are its cells failed. At most :data:`IN_FLIGHT_PER_WORKER` tasks per worker are on the
+cluster at a time, so a huge grid never floods the scheduler. Losing the scheduler, or
+every worker for :data:`NO_WORKERS_SECONDS`, ends the run with :class:`ClusterLostError`
+(the command line exits 3); finished tasks are in the checkpoint.
 """
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 import os
 import sys
 import time
+import uuid
 import warnings
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -35,11 +48,23 @@ from .config import load_config
 from .grid import (THROUGHPUT, build_grid, compute_cells, estimate_costs, make_tasks,
                    profile_length_check, resolve_profiles, warm_up)
 
-__all__ = ["Outcome", "Plan", "execute", "plan", "run_sweep"]
+__all__ = ["ClusterLostError", "Outcome", "Plan", "execute", "plan", "run_sweep"]
 
 MIN_TASK_SECONDS = 0.2  # below this, scheduling costs stop being small
 TASKS_PER_WORKER = 8
 PROBE_COST = 1e7  # about 10 ms: per-call overheads (~0.3 ms) stay small, the probe short
+CELL_OVERHEAD_SECONDS = 2e-4  # a cell's time outside the kernel (prepare, results) [s]
+MAX_SENDS = 3  # sends of a task whose worker died before its cells are failed
+IN_FLIGHT_PER_WORKER = 4  # tasks on the cluster per worker (at least MIN_IN_FLIGHT)
+MIN_IN_FLIGHT = 32
+NO_WORKERS_SECONDS = 60.0  # a cluster without any worker this long is lost
+HEALTH_SECONDS = 5.0  # how often the number of workers is checked [s]
+LARGE_RUN_SECONDS = 600.0  # a run estimated longer than this is announced
+DONE = ("finished", "error", "cancelled")  # states of a future that result() answers
+
+
+class ClusterLostError(RRMError):
+    """The dask scheduler, or every worker, was lost during a run (exit status 3)."""
 
 
 @dataclass
@@ -67,7 +92,14 @@ class Plan:
 
     def tasks_for(self, cells) -> list:
         """Batch ``cells`` into tasks of about the plan's target cost."""
-        return make_tasks(self.grid, cells, self.costs, self.target)
+        return make_tasks(self.grid, cells, self.costs, self.target,
+                          CELL_OVERHEAD_SECONDS * self.throughput)
+
+    def estimated_seconds(self, cells=None) -> float:
+        """Compute time of ``cells`` (default all) on the plan's workers [s]."""
+        costs = self.costs if cells is None else self.costs[cells]
+        total = float(costs.sum()) / self.throughput + CELL_OVERHEAD_SECONDS * costs.size
+        return total / self.n_workers_estimate
 
     def describe(self) -> str:
         """What ``--dry-run`` prints: grid size, tasks, element-steps, estimated time."""
@@ -84,14 +116,18 @@ class Plan:
             f"profiles: {', '.join(sp.profile.name for sp in g.profiles)}",
             f"tasks: {len(tasks)} (about {self.target / self.throughput:.2g} s of compute each)",
             f"work: {total:.3g} element-steps (time steps x window slots, from prepare())",
-            f"estimated run time: {total / self.throughput / w:.3g} s of compute on {w} "
+            f"estimated run time: {self.estimated_seconds():.3g} s of compute on {w} "
             f"worker(s) at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
             "a few seconds of cluster start-up",
             f"output: {self.output}",
         ]
         if self.invalid:
             lines.append(f"cells that will fail (rejected by prepare): {len(self.invalid)}; "
-                         f"first: {next(iter(self.invalid.values()))}")
+                         f"first: {self.invalid.first()}")
+        seconds = self.estimated_seconds()
+        if seconds > LARGE_RUN_SECONDS:
+            lines.append(f"note: a long run (about {_duration(seconds)} of compute); the "
+                         "checkpoint keeps finished tasks, so it can be stopped and resumed")
         return "\n".join(lines)
 
 
@@ -113,6 +149,7 @@ class Outcome:
     busy_fraction: float = float("nan")
     workers: int = 1
     gap_seconds: float = 0.0
+    checkpoint_problems: list = field(default_factory=list)
 
     @property
     def scheduling_share(self) -> float:
@@ -154,7 +191,7 @@ class Outcome:
 
 
 def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=None,
-         probe=True) -> Plan:
+         probe=True, max_cells=None) -> Plan:
     """Validate a config, load its profiles and build the grid and its costs.
 
     Parameters
@@ -171,6 +208,8 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     probe : bool
         Time one cell here to size the tasks and estimate the run time (about 0.3 s
         with the numba cache warm); False uses the fixed :data:`THROUGHPUT`.
+    max_cells : int, optional
+        Overrides ``execution.max_cells``, the largest grid accepted (``--max-cells``).
 
     Returns
     -------
@@ -181,7 +220,7 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     rrm_fast.errors.RRMError
         Any invalid input, before anything is computed.
     """
-    cfg = load_config(config)
+    cfg = load_config(config, max_cells=max_cells)
     if scheduler is not None:
         from .config import Execution
 
@@ -192,15 +231,27 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
                               ) from None
         cfg.execution.scheduler = scheduler
     if workers is not None:
+        from .config import MAX_WORKERS
+
         if int(workers) < 1:
             raise ConfigError(f"workers = {workers!r}: give at least 1 worker.")
+        if int(workers) > MAX_WORKERS:
+            raise ConfigError(f"workers = {workers!r}: at most {MAX_WORKERS} worker processes.")
         cfg.execution.workers = int(workers)
     if store_profiles is not None:
         cfg.store_profiles = bool(store_profiles)
+    raw = str(output) if output is not None else cfg.output
+    if raw.endswith(("/", os.sep)) or (os.altsep and raw.endswith(os.altsep)):
+        raise ConfigError(f"output {raw!r} ends with a separator, so it names a directory: "
+                          f"give a file name such as {raw.rstrip('/' + os.sep) + '/grid.nc'!r}.")
     out = Path(output).resolve() if output is not None else cfg.output_path
     cfg.output = str(out)
     store.check_writable(out)
     profiles = resolve_profiles(cfg)
+    try:
+        cfg.check_size(len(profiles))
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
     grid = build_grid(cfg, profiles)
     costs, invalid = estimate_costs(grid)
     profile_length_check(grid, invalid)
@@ -216,17 +267,29 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     return p
 
 
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    if seconds < 172800:
+        return f"{seconds / 3600:.1f} h"
+    return f"{seconds / 86400:.1f} days"
+
+
 def _probe(grid, costs, invalid):
     """Element-steps per second of this machine, timing one cell.
 
     The cell is the largest one under PROBE_COST element-steps (about 10 ms), so that
     per-call overheads do not dominate and the probe stays short.
     """
-    valid = np.flatnonzero(costs > 0)
-    if valid.size == 0:
+    if not (costs > 0).any():
         return THROUGHPUT, False
-    small = valid[costs[valid] <= PROBE_COST]
-    cell = int(small[np.argmax(costs[small])] if small.size else valid[np.argmin(costs[valid])])
+    small = np.where(costs <= PROBE_COST, costs, 0.0)  # (one temporary the size of costs)
+    cell = int(np.argmax(small))
+    if small[cell] <= 0.0:  # no valid cell is small: the cheapest one
+        del small
+        cell = int(np.argmin(np.where(costs > 0, costs, np.inf)))
     from rrm_fast.model import prepare, run
 
     warm_up()
@@ -302,73 +365,181 @@ def _connect(address, timeout):
         ) from None
 
 
+def _heights(z):
+    """The task that holds a profile's heights on the cluster (sent once, by value)."""
+    return z
+
+
+@contextlib.contextmanager
+def _quiet_distributed():
+    """Silence distributed's (and tornado's) loggers in this process during a run.
+
+    A lost scheduler or worker makes them log a traceback per reconnection attempt; the
+    run reports the fault itself, once.
+    """
+    names = ["distributed", "tornado"] + [n for n in logging.root.manager.loggerDict
+                                          if n.startswith(("distributed.", "tornado."))]
+    saved = {n: logging.getLogger(n).level for n in names}
+    for n in names:
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+    try:
+        yield
+    finally:
+        for n, level in saved.items():
+            logging.getLogger(n).setLevel(level)
+
+
+def _connection_lost(client, exc=None) -> bool:
+    """Whether the client has lost its scheduler (not just one task or worker)."""
+    if client.status not in ("running", "newly-created"):
+        return True
+    return exc is not None and "scheduler-connection-lost" in str(exc)
+
+
+def _workers(client) -> int:
+    return len(client.scheduler_info(n_workers=-1).get("workers", {}))
+
+
 def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
     """Execute ``tasks`` on the plan's scheduler, calling ``on_result`` per finished task.
 
     Returns the number of workers used and the wall time of the compute phase [s].
+
+    Raises
+    ------
+    ClusterLostError
+        The scheduler was lost, or the cluster had no worker for NO_WORKERS_SECONDS.
     """
     g = p.grid
-    params = {t.task_id: [g.cell(int(c))[1] for c in t.cells] for t in tasks}
     if p.scheduler == "synchronous":
         warm_up()
         t0 = time.perf_counter()
         for t in tasks:
             prof = g.profiles[t.profile].profile
-            on_result(compute_cells(prof.z, prof.dx, params[t.task_id], t.cells))
+            on_result(compute_cells(prof.z, prof.dx, g.cell_params(t.cells), t.cells))
             if progress is not None:
                 progress.update(1)
         return 1, time.perf_counter() - t0
 
-    from distributed import as_completed
+    from distributed import Client, wait
 
     cluster = None
-    if p.scheduler == "local":
-        n = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
-        log(f"starting a local dask cluster: {n} worker process(es), 1 thread each")
-        cluster = _local_cluster(n)
-        from distributed import Client
+    with _quiet_distributed():
+        if p.scheduler == "local":
+            n = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
+            log(f"starting a local dask cluster: {n} worker process(es), 1 thread each")
+            cluster = _local_cluster(n)
+            client = Client(cluster, set_as_default=False)
+            if p.config.execution.dashboard:
+                log(f"dashboard: {client.dashboard_link}")
+        else:
+            client = _connect(p.scheduler, p.config.execution.connect_timeout)
+        pending = {}  # future -> task
+        try:
+            with client.as_current():
+                n_workers = _workers(client) or 1
+                if p.scheduler != "local":
+                    log(f"connected to {p.scheduler}: {n_workers} worker(s)")
+                try:  # compile before the clock starts: the phase times scheduling
+                    client.run(warm_up)
+                except Exception:  # a worker lost meanwhile compiles on its first task
+                    if _connection_lost(client):
+                        raise
+                run = uuid.uuid4().hex[:8]  # keys of this run: no clash with another client
+                heights = {}
+                sends = Counter()
+                lost = Counter()
 
-        client = Client(cluster)
-        if p.config.execution.dashboard:
-            log(f"dashboard: {client.dashboard_link}")
-    else:
-        client = _connect(p.scheduler, p.config.execution.connect_timeout)
-    futures = []
-    try:
-        n_workers = len(client.scheduler_info().get("workers", {})) or 1
-        if p.scheduler != "local":
-            log(f"connected to {p.scheduler}: {n_workers} worker(s)")
-        client.run(warm_up)  # compile before the clock starts: the phase times scheduling
-        used = sorted({t.profile for t in tasks})
-        heights = {i: client.scatter(g.profiles[i].profile.z, broadcast=False) for i in used}
-        t0 = time.perf_counter()
-        by_key = {}
-        # largest first (dask runs earlier submissions first): the tail stays short
-        for t in sorted(tasks, key=lambda t: -t.cost):
-            prof = g.profiles[t.profile].profile
-            fut = client.submit(compute_cells, heights[t.profile], prof.dx, params[t.task_id],
-                                t.cells, key=f"rrm-{p.key[:8]}-{int(t.cells[0])}", pure=False,
-                                retries=1)
-            by_key[fut.key] = t
-            futures.append(fut)
-        for fut in as_completed(futures):
-            t = by_key[fut.key]
+                def send(t):
+                    h = heights.get(t.profile)
+                    if h is None or h.status in ("error", "cancelled"):
+                        # new key: the heights of a failed send are gone for good
+                        h = heights[t.profile] = client.submit(
+                            _heights, g.profiles[t.profile].profile.z, pure=False,
+                            key=f"rrm-z-{run}-{t.profile}-{sends[('z', t.profile)]}")
+                        sends[("z", t.profile)] += 1
+                    sends[t.task_id] += 1
+                    fut = client.submit(
+                        compute_cells, h, g.profiles[t.profile].profile.dx,
+                        g.cell_params(t.cells), t.cells, pure=False,
+                        key=f"rrm-{p.key[:8]}-{run}-{int(t.cells[0])}-{sends[t.task_id]}")
+                    pending[fut] = t
+
+                # largest first (dask runs earlier submissions first): the tail stays short
+                queue = deque(sorted(tasks, key=lambda t: -t.cost))
+                in_flight = max(MIN_IN_FLIGHT, IN_FLIGHT_PER_WORKER * n_workers)
+                no_workers_since, checked = None, time.monotonic()
+                t0 = time.perf_counter()
+                while queue or pending:
+                    while queue and len(pending) < in_flight:
+                        send(queue.popleft())
+                    try:
+                        wait(list(pending), timeout=min(2.0, HEALTH_SECONDS),
+                             return_when="FIRST_COMPLETED")
+                    except TimeoutError:
+                        pass
+                    except Exception as exc:  # cancelled futures are handled one by one
+                        if _connection_lost(client, exc):
+                            raise ClusterLostError(_lost_message(p)) from None
+                    if _connection_lost(client):
+                        raise ClusterLostError(_lost_message(p))
+                    # ("lost": in memory on a worker that died; dask computes it again)
+                    for fut in [f for f in pending if f.status in DONE]:
+                        t = pending[fut]
+                        try:
+                            result = fut.result(timeout=HEALTH_SECONDS)
+                        except TimeoutError:  # lost meanwhile: it stays pending
+                            continue
+                        except Exception as exc:  # the task died with its worker, ...
+                            del pending[fut]
+                            if _connection_lost(client, exc):
+                                raise ClusterLostError(_lost_message(p)) from None
+                            reason = f"{type(exc).__name__}: {store.os_reason(exc)}"
+                            lost[reason] += 1
+                            fut.release()
+                            if sends[t.task_id] < MAX_SENDS:
+                                queue.appendleft(t)  # again, before the rest
+                                continue
+                            on_task_error(t, f"task failed on the cluster {MAX_SENDS} times "
+                                             f"(its worker died or it was lost): {reason}")
+                        else:
+                            del pending[fut]
+                            on_result(result)
+                            fut.release()
+                        if progress is not None:
+                            progress.update(1)
+                    now = time.monotonic()
+                    if pending and now - checked > HEALTH_SECONDS:  # no workers left?
+                        checked = now
+                        if _workers(client):
+                            no_workers_since = None
+                        elif no_workers_since is None:
+                            no_workers_since = now
+                        elif now - no_workers_since > NO_WORKERS_SECONDS:
+                            raise ClusterLostError(
+                                f"the dask cluster at {p.scheduler} has had no worker for "
+                                f"{NO_WORKERS_SECONDS:.0f} s (its workers died or were "
+                                "stopped)")
+                if lost:
+                    log(f"{sum(lost.values())} task send(s) failed on the cluster (e.g. "
+                        f"{lost.most_common(1)[0][0][:120]}); each task is sent up to "
+                        f"{MAX_SENDS} times")
+                return n_workers, time.perf_counter() - t0
+        finally:
+            if not _connection_lost(client):
+                for fut in pending:
+                    fut.cancel()
             try:
-                result = fut.result()
-            except Exception as exc:  # the task itself died (worker lost, ...)
-                on_task_error(t, f"task failed on the cluster: {type(exc).__name__}: {exc}")
-            else:
-                on_result(result)
-            fut.release()
-            if progress is not None:
-                progress.update(1)
-        return n_workers, time.perf_counter() - t0
-    finally:
-        for fut in futures:
-            fut.cancel()
-        client.close()
-        if cluster is not None:
-            cluster.close()
+                client.close(timeout=10)
+            except Exception:  # a lost scheduler: nothing to close cleanly
+                pass
+            if cluster is not None:
+                cluster.close()
+
+
+def _lost_message(p: Plan) -> str:
+    where = f"at {p.scheduler}" if p.scheduler != "local" else "of the local dask cluster"
+    return f"lost the dask scheduler {where} during the run"
 
 
 def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
@@ -387,18 +558,39 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     Returns
     -------
     Outcome
+
+    Raises
+    ------
+    store.OutputBusyError
+        Another live run holds the output.
+    store.StorageError
+        A shard or the file cannot be written (the shards saved before are kept).
+    ClusterLostError
+        The dask scheduler, or every worker, was lost (the shards saved are kept).
+    KeyboardInterruptWithState
+        Ctrl-C (the shards saved are kept).
     """
     if log is None:
         def log(msg):
             if not quiet:
                 print(msg, file=sys.stderr, flush=True)
+    with store.OutputLock(p.output):
+        return _execute_locked(p, fresh, quiet, log)
+
+
+def _execute_locked(p: Plan, fresh, quiet, log) -> Outcome:
     wall0 = time.perf_counter()
     g = p.grid
+    for path in store.remove_stale_temporaries(p.output):
+        log(f"removed {path.name}, left by a run killed while writing {p.output.name}")
     checkpoint = store.Checkpoint(p.output, p.key)
-    shards = checkpoint.open(fresh=fresh)
+    shards = checkpoint.open(fresh=fresh, n_cells=g.n_cells, n_mu=g.n_mu)
     results = store.CellResults(g.n_cells, g.n_mu)
     for shard in shards:
         results.fill(shard)
+    problems = list(checkpoint.problems)
+    for problem in problems:
+        log(f"checkpoint: {problem}")
     restored = int(results.done.sum())
     todo = np.flatnonzero(~results.done)
     tasks = p.tasks_for(todo)
@@ -406,6 +598,10 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     if restored:
         log(f"resuming from {checkpoint.dir}: {restored} of {g.n_cells} cells restored, "
             f"{len(todo)} to compute in {len(tasks)} task(s)")
+    if tasks and p.estimated_seconds(todo) > LARGE_RUN_SECONDS:
+        log(f"a long run: {len(todo)} cells in {len(tasks)} task(s), about "
+            f"{_duration(p.estimated_seconds(todo))} of compute on {p.n_workers_estimate} "
+            "worker(s) (estimate); Ctrl-C keeps the finished tasks, rerun to resume")
     compute_seconds = [0.0]
     computed_cells = [0]
     spans = []
@@ -425,6 +621,9 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     def on_task_error(task, message):
         results.fail(task.cells, message)
 
+    def saved():  # what is on disk, even if a Ctrl-C came between a save and its fill
+        return f"{checkpoint.saved_cells} of {g.n_cells} cells are saved in {checkpoint.dir}"
+
     if tasks and p.scheduler.startswith("tcp://"):
         # a dead address is reported before a progress bar is drawn
         _connect(p.scheduler, p.config.execution.connect_timeout).close()
@@ -435,16 +634,29 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     except KeyboardInterrupt:
         if progress is not None:
             progress.close()
-        saved = int(results.done.sum())
         raise KeyboardInterruptWithState(
-            f"interrupted: {saved} of {g.n_cells} cells are saved in {checkpoint.dir}; "
+            f"interrupted: {saved()}; rerun the same command to compute only the rest."
+        ) from None
+    except store.StorageError as exc:
+        raise store.StorageError(
+            f"{exc} {saved()}: free some space (or make the directory writable again) and "
             "rerun the same command to compute only the rest.") from None
+    except ClusterLostError as exc:
+        raise ClusterLostError(
+            f"{exc}. {saved()}: restart the cluster (or use --scheduler local) and rerun "
+            "the same command to compute only the rest.") from None
     finally:
         if progress is not None:
             progress.close()
     ds = store.build_dataset(g, results, resolved=p.config.resolved(), key=p.key,
                              source=p.config.source, store_profiles=p.store_profiles)
-    store.write_netcdf(ds, p.output)
+    try:
+        store.write_netcdf(ds, p.output)
+    except store.StorageError as exc:
+        raise store.StorageError(
+            f"{exc} Every finished cell is kept in {checkpoint.dir}: free some space (or "
+            "make the directory writable again) and rerun the same command to write the "
+            "file without computing again.") from None
     if results.done.all():
         checkpoint.remove()
     failed = Counter(str(e) for e in results.error if e)
@@ -452,7 +664,7 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     busy = (compute_seconds[0] / (phase * n_workers)) if phase > 0 else float("nan")
     return Outcome(ds, p.output, g.n_cells, n_all_tasks, restored, len(tasks),
                    computed_cells[0], failed, warned, time.perf_counter() - wall0,
-                   compute_seconds[0], busy, n_workers, _gaps(spans))
+                   compute_seconds[0], busy, n_workers, _gaps(spans), problems)
 
 
 def _gaps(spans) -> float:

@@ -7,6 +7,14 @@ consecutive cells of one profile, batched until its estimated cost reaches a tar
 carries the profile heights themselves (no file paths), so a worker on another machine
 needs no shared disk. :func:`compute_cells` is what a worker runs; it imports the
 physics only.
+
+Planning costs Python work per distinct step-1 window, not per cell: the windows are
+solved once each over the sub-grid of the axes they depend on, and every other check of
+:func:`rrm_fast.model.plan_cell` (grooves, warm-up, profile length) runs as numpy over
+the cells, in chunks. Nothing holds a Python object per cell: the costs are one float
+per cell, the rejected cells one byte (:class:`Rejected`, whose messages are made on
+demand), and the keywords of a task's cells are built when the task is sent
+(:meth:`Grid.cell_params`).
 """
 
 from __future__ import annotations
@@ -24,8 +32,8 @@ from rrm_fast import metadata
 from rrm_fast.errors import ConfigError, ProfileError, RRMError
 from rrm_fast.profiles.clean import CleaningOptions
 
-__all__ = ["THROUGHPUT", "Axis", "CellError", "Grid", "SweepProfile", "Task", "build_grid",
-           "compute_cells", "estimate_costs", "make_tasks", "resolve_profiles"]
+__all__ = ["THROUGHPUT", "Axis", "CellError", "Grid", "Rejected", "SweepProfile", "Task",
+           "build_grid", "compute_cells", "estimate_costs", "make_tasks", "resolve_profiles"]
 
 # Element-steps per second of one kernel call on one core (steps x window slots, three
 # mu_loc values, WS cone, a CAPTIF profile, on a 2-core x86 VM); the fallback when the
@@ -36,6 +44,10 @@ THROUGHPUT = 5e8
 CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
 CELL_INTS = ("half_slots", "n_avg")
 MU_FLOATS = ("crr", "crr_std", "crr_sem", "crr_dissipation")
+
+# What step 1 depends on (besides dx): rrm_fast.model.window_key.
+WINDOW_PARAMS = ("radius", "width", "load", "K", "K_static", "geometry", "contact_length")
+PLAN_CHUNK = 1 << 18  # cells per numpy pass of estimate_costs (bounds its temporaries)
 
 
 class CellError(typing.NamedTuple):
@@ -134,6 +146,30 @@ class Grid:
         params["mu_loc"] = list(self.mu) if self.mu is not None else [mu]
         return int(idx[0]), params
 
+    def cell_params(self, cells) -> list[dict]:
+        """The :meth:`cell` keywords of each of ``cells`` (flat indices), as a list.
+
+        What a task carries; built when the task is sent, so the plan holds no Python
+        object per cell.
+        """
+        cells = np.asarray(cells, dtype=np.int64)
+        idx = np.unravel_index(cells, self.shape)
+        columns = [(name, values, idx[a]) for a, axis in enumerate(self.axes, start=1)
+                   for name, values in axis.params.items()]
+        out = []
+        for j in range(cells.size):
+            params = dict(self.fixed)
+            for name, values, where in columns:
+                params[name] = values[where[j]]
+            mu = params.get("mu_loc")
+            params["mu_loc"] = list(self.mu) if self.mu is not None else [mu]
+            out.append(params)
+        return out
+
+    def axis_of(self) -> dict:
+        """Parameter name -> the position of its axis in :attr:`shape` (1...)."""
+        return {name: a for a, axis in enumerate(self.axes, start=1) for name in axis.params}
+
 
 def resolve_profiles(config) -> list[SweepProfile]:
     """Load or synthesize every profile of ``config.profiles``, in order.
@@ -211,76 +247,198 @@ def build_grid(config, profiles) -> Grid:
     return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=config.fixed())
 
 
-def estimate_costs(grid: Grid) -> tuple[np.ndarray, dict]:
+class Rejected:
+    """The cells :func:`rrm_fast.model.plan_cell` rejects: one byte per cell.
+
+    ``kind`` holds 0 for a valid cell, else the code of the exception class
+    (:data:`KINDS`); :meth:`get` makes a cell's :class:`CellError` (message included) on
+    demand by checking that cell alone, so the messages are exactly ``plan_cell``'s.
+    """
+
+    KINDS = ("", "ParameterError", "ProfileError", "RRMError")
+
+    def __init__(self, grid: Grid, kind: np.ndarray):
+        self.grid, self.kind = grid, kind
+
+    def __len__(self) -> int:
+        return int(np.count_nonzero(self.kind))
+
+    def __bool__(self) -> bool:
+        return bool(self.kind.any())
+
+    def __contains__(self, cell) -> bool:
+        return bool(self.kind[int(cell)])
+
+    def indices(self) -> np.ndarray:
+        return np.flatnonzero(self.kind)
+
+    def get(self, cell, default=None):
+        """The :class:`CellError` of ``cell``, or ``default`` if it is valid."""
+        cell = int(cell)
+        if not self.kind[cell]:
+            return default
+        from rrm_fast.model import plan_cell
+
+        p, params = self.grid.cell(cell)
+        prof = self.grid.profiles[p].profile
+        params = {k: v for k, v in params.items() if k != "mu_loc"}
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                plan_cell(prof.z.size, prof.dx, params)
+        except RRMError as exc:
+            return CellError.of(exc)
+        return CellError(self.KINDS[self.kind[cell]], "rejected by the plan")
+
+    def first(self):
+        """The :class:`CellError` of the first rejected cell, or None."""
+        found = np.flatnonzero(self.kind)
+        return self.get(found[0]) if found.size else None
+
+    def values(self):
+        """The CellErrors of the rejected cells, in order (made one by one)."""
+        return (self.get(c) for c in self.indices())
+
+
+def _kind_code(exc) -> int:
+    name = type(exc).__name__
+    return Rejected.KINDS.index(name) if name in Rejected.KINDS else len(Rejected.KINDS) - 1
+
+
+def _numeric(values) -> np.ndarray:
+    """Parameter values as float64, NaN for None (a nullable parameter left to the model)."""
+    return np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+
+
+def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
     """Element-steps (steps x window slots) of every cell, without running it.
 
-    Step 1 runs once per distinct window (:func:`rrm_fast.model.plan_cell` with the
-    window cached); the cell's other checks are arithmetic.
+    Step 1 (:func:`rrm_fast.model.window_for`) runs once per distinct window, over the
+    sub-grid of the profiles and the axes that hold a window parameter; the other checks
+    of :func:`rrm_fast.model.plan_cell` are the same arithmetic done with numpy over the
+    cells, in chunks of :data:`PLAN_CHUNK`, in plan_cell's order (profile length, step 1,
+    grooves, warm-up, profile long enough).
 
     Returns
     -------
     costs : numpy.ndarray
         Per cell [1]; 0 where the cell is rejected (it will fail fast).
-    invalid : dict
-        Cell index -> :class:`CellError` of the cells the model rejects.
+    rejected : Rejected
+        The cells the model rejects, with the reason of each on demand.
     """
-    from rrm_fast.model import check_heights, plan_cell, window_for, window_key
+    from rrm_fast.model import MAX_PROFILE_SAMPLES, check_heights, window_for, window_key
 
     for sp in grid.profiles:  # once here, so that the workers need not
         check_heights(sp.profile.z)
+    shape = grid.shape
+    where = grid.axis_of()
     costs = np.zeros(grid.n_cells)
-    invalid = {}
-    windows, cells = {}, {}
-    for index in range(grid.n_cells):
-        p, params = grid.cell(index)
-        params = {k: v for k, v in params.items() if k != "mu_loc"}
-        key = (p, tuple(sorted((k, str(v)) for k, v in params.items() if k != "kinematics")))
-        if key not in cells:
-            prof = grid.profiles[p].profile
-            wkey = window_key(prof.dx, params)
+    kind = np.zeros(grid.n_cells, dtype=np.int8)
+    parameter, profile_error = (Rejected.KINDS.index("ParameterError"),
+                                Rejected.KINDS.index("ProfileError"))
+
+    # step 1, once per distinct window
+    w_axes = sorted({where[n] for n in WINDOW_PARAMS if n in where})
+    sub_shape = (len(grid.profiles),) + tuple(shape[a] for a in w_axes)
+    half = np.full(sub_shape, -1, dtype=np.int64)
+    wkind = np.zeros(sub_shape, dtype=np.int8)
+    windows = {}
+    for idx in np.ndindex(*sub_shape):
+        dx = grid.profiles[idx[0]].profile.dx
+        params = {n: (grid.axes[where[n] - 1].params[n][idx[1 + w_axes.index(where[n])]]
+                      if n in where else grid.fixed[n]) for n in WINDOW_PARAMS}
+        key = window_key(dx, params)
+        if key not in windows:
             try:
-                if wkey not in windows:
-                    windows[wkey] = window_for(prof.dx, **{k: params[k] for k in (
-                        "radius", "width", "load", "K", "K_static", "geometry",
-                        "contact_length")})
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")
-                    window, _, _ = plan_cell(prof.z.size, prof.dx, params, windows[wkey])
-                cells[key] = (float(window.n_steps(prof.z.size)) * window.n_slots, None)
+                windows[key] = (window_for(dx, **params).half_slots, 0)
             except RRMError as exc:
-                cells[key] = (0.0, CellError.of(exc))
-        costs[index], err = cells[key]
-        if err is not None:
-            invalid[index] = err
-    return costs, invalid
+                windows[key] = (-1, _kind_code(exc))
+        half[idx], wkind[idx] = windows[key]
+
+    numeric = ("C", "speed", "K", "groove_pitch", "groove_width")
+    axis_values = {n: _numeric(grid.axes[where[n] - 1].params[n]) for n in numeric
+                   if n in where}
+    fixed = {n: (np.nan if grid.fixed[n] is None else float(grid.fixed[n])) for n in numeric
+             if n not in where}
+    per_profile = math.prod(shape[1:])
+    for p, sp in enumerate(grid.profiles):
+        m, dx = sp.profile.z.size, sp.profile.dx
+        first = p * per_profile
+        if m > MAX_PROFILE_SAMPLES:
+            kind[first:first + per_profile] = profile_error
+            continue
+        for start in range(0, per_profile, PLAN_CHUNK):
+            stop = min(start + PLAN_CHUNK, per_profile)
+            local = np.arange(start, stop)
+            idx = np.unravel_index(local, shape[1:]) if len(shape) > 1 else ()
+
+            def col(name):
+                if name in where:
+                    return axis_values[name][idx[where[name] - 1]]
+                return np.full(local.size, fixed[name])
+
+            sub = (np.full(local.size, p),) + tuple(idx[a - 1] for a in w_axes)
+            k_a = half[sub]
+            code = wkind[sub].copy()
+            ok = code == 0
+            n_slots = 2 * k_a + 1
+            with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+                # grooves (model._grooves)
+                pitch, width = col("groove_pitch"), col("groove_width")
+                none = np.isnan(pitch)
+                g_p, g_w = np.floor(pitch / dx + 0.5), np.floor(width / dx + 0.5)
+                bad = np.where(none, width > 0.0,
+                               (g_p < 1) | (g_w >= g_p) | (g_w >= n_slots))
+                code[ok & bad] = parameter
+                ok &= ~bad
+                # warm-up (model.warm_steps) and the profile length
+                K = col("K")
+                relax = 5.0 * col("C") * col("speed") / (K * dx)
+                bad = ~(relax < MAX_PROFILE_SAMPLES) | ~(K * dx > 0.0)
+                code[ok & bad] = profile_error
+                ok &= ~bad
+                n_warm = n_slots + np.ceil(np.where(ok, relax, 0.0) - 1e-9)
+                n_steps = m - 2 * k_a - 2
+                bad = n_steps - n_warm < n_slots
+                code[ok & bad] = profile_error
+                ok &= ~bad
+            kind[first + start:first + stop] = code
+            costs[first + start:first + stop] = np.where(
+                ok, n_steps.astype(np.float64) * n_slots, 0.0)
+    return costs, Rejected(grid, kind)
 
 
-def make_tasks(grid: Grid, cells, costs, target: float) -> list[Task]:
+def make_tasks(grid: Grid, cells, costs, target: float, overhead: float = 0.0) -> list[Task]:
     """Batch ``cells`` (sorted flat indices) into tasks of about ``target`` element-steps.
 
-    A task holds consecutive cells of one profile; a cell costing more than ``target``
-    is a task alone. Task ids number the tasks of this call from 0.
+    A task holds consecutive cells of one profile, as many as fit in ``target`` (at
+    least one: a cell costing more than ``target`` is a task alone). ``overhead`` is the
+    per-cell cost outside the kernel, in element-steps. Task ids number the tasks of this
+    call from 0. The work is one search per task, not a loop per cell.
     """
+    cells = np.asarray(cells, dtype=np.int64)
     tasks = []
+    if cells.size == 0:
+        return tasks
     per_profile = math.prod(grid.shape[1:])
-    current, cost, prof = [], 0.0, None
-    # failing cells still cost a round trip; count them as a small fixed amount
-    floor = 0.01 * target
-
-    def flush():
-        if current:
-            tasks.append(Task(len(tasks), prof, np.array(current, dtype=np.int64), cost))
-
-    for c in cells:
-        p = int(c) // per_profile
-        c_cost = max(float(costs[c]), floor)
-        if current and (p != prof or cost + c_cost > target):
-            flush()
-            current, cost = [], 0.0
-        prof = p
-        current.append(int(c))
-        cost += c_cost
-    flush()
+    # one array the size of ``cells`` (in place): the running cost after each cell;
+    # failing cells still cost a round trip, counted as a small fixed amount
+    run = np.asarray(costs, dtype=np.float64)[cells]
+    failing = run <= 0.0
+    run += overhead
+    run[failing] = max(0.01 * target, overhead)
+    del failing
+    np.cumsum(run, out=run)
+    bounds = np.searchsorted(cells, np.arange(grid.shape[0] + 1) * per_profile)
+    for p, (s0, s1) in enumerate(zip(bounds[:-1], bounds[1:])):
+        s = int(s0)
+        while s < s1:
+            before = float(run[s - 1]) if s else 0.0
+            # the longest run from s whose cost stays within target (at least one cell)
+            e = int(np.searchsorted(run, before + target, side="right"))
+            e = min(max(e, s + 1), int(s1))
+            tasks.append(Task(len(tasks), p, cells[s:e], float(run[e - 1]) - before))
+            s = e
     return tasks
 
 
@@ -371,19 +529,18 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     return out
 
 
-def profile_length_check(grid: Grid, invalid: dict) -> None:
+def profile_length_check(grid: Grid, invalid: Rejected) -> None:
     """Raise if a profile is rejected by ``prepare`` for every one of its cells.
 
     A profile that no cell can use (too short for the tire, usually) is bad input, not a
     failed cell: the sweep stops before computing, naming the profile and the reason.
     """
     per_profile = math.prod(grid.shape[1:])
+    code = Rejected.KINDS.index("ProfileError")
     for p, sp in enumerate(grid.profiles):
         first = p * per_profile
-        errs = [invalid.get(c) for c in range(first, first + per_profile)]
-        if all(e is not None and e.kind == "ProfileError" for e in errs):
+        if np.all(invalid.kind[first:first + per_profile] == code):
             raise ProfileError(
                 f"profile {sp.profile.name!r} ({sp.profile.length:.6g} m) cannot be used by "
-                f"any cell of the grid: {errs[0].message}"
+                f"any cell of the grid: {invalid.get(first).message}"
             )
-

@@ -1,22 +1,33 @@
 """Storage of a sweep: checkpoint shards while it runs, one NetCDF file at the end.
 
 Finished work is never lost: every task's results are written by the client, as they
-arrive, to a shard ``<output>.parts/cells-<first>-<last>.npz`` (a temporary file, then
-``os.replace``). The directory's ``manifest.json`` holds the sweep's key (a hash of the
-resolved config, the profile checksums and the package version); a rerun with the same
+arrive, to a shard ``<output>.parts/cells-<first>-<last>-<key16>.npz`` (a temporary file,
+then ``os.replace``). The directory's ``manifest.json`` holds the sweep's key (a hash of
+the resolved config, the profile checksums and the package version); a rerun with the same
 key loads the shards and computes only the missing cells, a different key is refused
 unless ``fresh``. :func:`build_dataset` turns the cell results into the annotated Crr
 Dataset (units and long names from :mod:`rrm_fast.metadata`), :func:`write_netcdf` writes
 it atomically, :func:`to_csv` flattens it to one row per cell.
+
+Faults: one run at a time owns an output (:class:`OutputLock`, an advisory ``flock`` on
+``.<name>.lock`` next to it, with the holder's pid; the kernel drops it when the holder
+dies, so a stale lock is simply taken over). Each shard carries the sweep key twice, in its
+name and inside, and a shard of another key is never loaded. A shard that cannot be read
+(truncated, a flipped bit: the zip CRC catches it) is reported and its cells computed
+again. A write that fails (disk full, read-only) raises :class:`StorageError` naming the
+path, the OS reason and the free space, and leaves no temporary file.
 """
 
 from __future__ import annotations
 
 import datetime
+import errno
 import hashlib
 import json
 import os
+import re
 import shutil
+import socket
 import tempfile
 import uuid
 from importlib import metadata as importlib_metadata
@@ -30,13 +41,59 @@ from rrm_fast.errors import ConfigError, RRMError
 
 from .grid import CELL_FLOATS, CELL_INTS, MU_FLOATS
 
-__all__ = ["CellResults", "Checkpoint", "build_dataset", "check_writable", "sweep_key",
-           "to_csv", "write_netcdf"]
+__all__ = ["CellResults", "Checkpoint", "OutputBusyError", "OutputLock", "StorageError",
+           "build_dataset", "check_writable", "sweep_key", "to_csv", "write_netcdf"]
 
 DEPENDENCIES = ("numpy", "numba", "scipy", "xarray", "netCDF4", "dask", "distributed",
                 "PyYAML", "pydantic", "pint")
 NOT_COMPUTED = "not computed"
 PHYSICS_SOURCES = ("model.py", "contact.py", "kernel.py", "params.py")
+KEY_TAG = 16  # hex digits of the sweep key in a shard's name
+SHARD_FIELDS = ("cells", "locked_steps", "status", "error", "warning", *MU_FLOATS,
+                *CELL_FLOATS, *CELL_INTS)
+
+
+class StorageError(RRMError):
+    """The output, its checkpoint or its lock cannot be written (disk full, read-only, ...).
+
+    The message names the path, the operating system's reason and the free space on that
+    disk; whatever was saved before stays (the command line exits 4).
+    """
+
+
+class OutputBusyError(RRMError):
+    """Another live run holds the output's lock (the command line exits 5)."""
+
+
+def os_reason(exc: BaseException) -> str:
+    """``"No space left on device (ENOSPC)"`` for an OSError, the text of anything else."""
+    code = getattr(exc, "errno", None)
+    if isinstance(exc, OSError) and code:
+        name = errno.errorcode.get(code, str(code))
+        return f"{exc.strerror or os.strerror(code)} ({name})"
+    text = " ".join(str(exc).split())
+    return text[:200] or type(exc).__name__
+
+
+def free_space(path) -> str:
+    """A clause on the free space of the disk holding ``path`` ("" if it cannot be told)."""
+    path = Path(path)
+    while not path.exists() and path != path.parent:
+        path = path.parent
+    try:
+        free = shutil.disk_usage(path).free
+    except OSError:
+        return ""
+    full = " (the disk is full)" if free < 1 << 20 else ""
+    return f"; {_bytes(free)} free on the disk holding {str(path)!r}{full}"
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.1f} {unit}"
+        n /= 1000.0
+    return f"{n:.1f} TB"  # pragma: no cover
 
 
 def identity_config(resolved: dict) -> dict:
@@ -139,6 +196,132 @@ class CellResults:
         return self.error != ""
 
 
+class OutputLock:
+    """The advisory lock of one output: only one run writes an output at a time.
+
+    The lock is ``flock`` on ``.<name>.lock`` next to the output; the file holds the
+    holder's pid, host and start time for the message a second run gets. The kernel
+    releases a flock when its process dies (kill -9 included), so a lock left by a dead
+    run is taken over; on a file system without flock, a lock whose holder is not a live
+    process of this host is taken over.
+
+    Parameters
+    ----------
+    output : pathlib.Path
+        The final NetCDF file.
+    """
+
+    def __init__(self, output: Path):
+        self.output = Path(output)
+        self.path = self.output.with_name(f".{self.output.name}.lock")
+        self._fd = None
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc):
+        self.release()
+
+    @property
+    def held(self) -> bool:
+        return self._fd is not None
+
+    def acquire(self) -> "OutputLock":
+        """Take the lock, or raise :class:`OutputBusyError` naming the holder."""
+        import fcntl
+
+        for _ in range(20):  # the file can be unlinked by a finishing holder in between
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            except OSError as exc:
+                raise StorageError(f"cannot create the lock file {str(self.path)!r}: "
+                                   f"{os_reason(exc)}{free_space(self.path)}.") from None
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                holder = _read_holder(fd)
+                os.close(fd)
+                raise OutputBusyError(self._busy(holder)) from None
+            except OSError as exc:  # no flock here (some network file systems)
+                if exc.errno not in (errno.ENOLCK, errno.EOPNOTSUPP, errno.ENOSYS,
+                                     errno.EINVAL):
+                    os.close(fd)
+                    raise StorageError(f"cannot lock {str(self.path)!r}: "
+                                       f"{os_reason(exc)}.") from None
+                holder = _read_holder(fd)
+                if _alive(holder):
+                    os.close(fd)
+                    raise OutputBusyError(self._busy(holder)) from None
+            try:
+                same = os.path.samestat(os.fstat(fd), os.stat(self.path))
+            except FileNotFoundError:
+                same = False
+            if not same:
+                os.close(fd)
+                continue
+            me = {"pid": os.getpid(), "host": socket.gethostname(),
+                  "started": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                      timespec="seconds")}
+            try:
+                os.ftruncate(fd, 0)
+                os.pwrite(fd, json.dumps(me).encode(), 0)
+            except OSError as exc:
+                os.close(fd)
+                raise StorageError(f"cannot write the lock file {str(self.path)!r}: "
+                                   f"{os_reason(exc)}{free_space(self.path)}.") from None
+            self._fd = fd
+            return self
+        raise OutputBusyError(f"the lock {str(self.path)!r} of the output keeps changing "
+                              "hands: another run is starting on it; retry later.")
+
+    def release(self) -> None:
+        """Drop the lock and remove its file (idempotent)."""
+        fd, self._fd = self._fd, None
+        if fd is None:
+            return
+        try:
+            if os.path.samestat(os.fstat(fd), os.stat(self.path)):
+                os.unlink(self.path)  # while held: nobody else can be using this file
+        except OSError:
+            pass
+        os.close(fd)  # releases the flock
+
+    def _busy(self, holder: dict) -> str:
+        who = (f"pid {holder.get('pid', '?')} on {holder.get('host', '?')}, started "
+               f"{holder.get('started', '?')}" if holder else "a process that has not "
+               "written its pid yet")
+        return (f"the output {str(self.output)!r} is being written by another sweep ({who}; "
+                f"its lock is {str(self.path)!r}): wait for that run to finish, or choose "
+                "another output with --output. A lock left by a process that has died is "
+                "taken over by the next run.")
+
+
+def _read_holder(fd) -> dict:
+    try:
+        data = json.loads(os.pread(fd, 4096, 0).decode() or "{}")
+        return data if isinstance(data, dict) else {}
+    except (OSError, ValueError):
+        return {}
+
+
+def _alive(holder: dict) -> bool:
+    """Whether the lock's holder is a live process (of this host: others cannot be told)."""
+    if not holder:
+        return False
+    if holder.get("host") != socket.gethostname():
+        return True
+    pid = holder.get("pid")
+    if not isinstance(pid, int) or pid == os.getpid():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 class Checkpoint:
     """The ``<output>.parts/`` directory of one sweep.
 
@@ -148,67 +331,156 @@ class Checkpoint:
         The final NetCDF file; the shards live next to it.
     key : str
         :func:`sweep_key` of the sweep.
+
+    Attributes
+    ----------
+    problems : list of str
+        What :meth:`open` found and repaired (unreadable shards, shards of another key,
+        an unreadable manifest), for the run's report.
+    saved_cells : int
+        Cells in the shards on disk: those :meth:`open` loaded plus those :meth:`save`
+        wrote since (counted as soon as a shard is in place, for the resume message).
     """
 
     def __init__(self, output: Path, key: str):
         self.output = Path(output)
         self.dir = self.output.with_name(self.output.name + ".parts")
         self.key = key
+        self.problems: list[str] = []
+        self.saved_cells = 0
 
     @property
     def manifest(self) -> Path:
         return self.dir / "manifest.json"
 
-    def open(self, fresh: bool = False) -> list[dict]:
-        """Create or reopen the directory; return the shards already there.
+    def shard_path(self, cells) -> Path:
+        """Where the shard of ``cells`` goes: its range and this sweep's key in the name."""
+        return self.dir / (f"cells-{int(cells[0]):09d}-{int(cells[-1]):09d}-"
+                           f"{self.key[:KEY_TAG]}.npz")
+
+    def open(self, fresh: bool = False, n_cells: int | None = None,
+             n_mu: int | None = None) -> list[dict]:
+        """Create or reopen the directory; return the shards of this sweep already there.
+
+        Call it holding the output's :class:`OutputLock`: the manifest is written before
+        the first shard and replaced only when no live run owns the directory.
+
+        Parameters
+        ----------
+        fresh : bool
+            Discard whatever is there.
+        n_cells, n_mu : int, optional
+            The grid's cells and mu_loc values: a shard that does not fit them is
+            reported (in :attr:`problems`) and dropped, like an unreadable one.
 
         Raises
         ------
         rrm_fast.errors.ConfigError
             The directory holds results of another config, other inputs or another
             version (and ``fresh`` is False). One without results is started afresh.
+        StorageError
+            The directory or its manifest cannot be written.
         """
-        if self.dir.exists() and (fresh or not any(self.dir.glob("cells-*.npz"))):
-            shutil.rmtree(self.dir)  # asked to, or it holds no finished work to protect
-        if self.dir.exists():
-            try:
-                found = json.loads(self.manifest.read_text()).get("key")
-            except (OSError, ValueError):
-                found = None
-            if found != self.key:
+        self.problems = []
+        self.saved_cells = 0
+        try:
+            if self.dir.exists() and (fresh or not any(self.dir.glob("cells-*.npz"))):
+                shutil.rmtree(self.dir)  # asked to, or it holds no finished work to protect
+            if self.dir.exists():
+                return self._reopen(n_cells, n_mu)
+            self.dir.mkdir(parents=True)
+            self._write_manifest()
+        except OSError as exc:
+            raise StorageError(f"cannot prepare the checkpoint directory {str(self.dir)!r}: "
+                               f"{os_reason(exc)}{free_space(self.dir)}.") from None
+        return []
+
+    def _reopen(self, n_cells, n_mu) -> list[dict]:
+        found, why = self._manifest_key()
+        shards = sorted(self.dir.glob("cells-*.npz"))
+        if found is None:  # garbled or missing: the shards' own keys decide
+            ours = [p for p in shards if _tag(p) == self.key[:KEY_TAG]]
+            if not ours:
                 raise ConfigError(
-                    f"the checkpoint {str(self.dir)!r} was written by a different sweep "
-                    f"(key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
-                    "profiles or the rrm_fast version changed). Rerun with --fresh (or "
-                    "fresh=True) to discard it, or choose another output."
-                )
-            return self._load()
-        self.dir.mkdir(parents=True)
+                    f"the checkpoint {str(self.dir)!r} has an unreadable manifest.json "
+                    f"({why}) and none of its {len(shards)} shard(s) carries this sweep's key "
+                    f"({self.key[:12]}...): it was written by another sweep or is damaged. "
+                    "Rerun with --fresh (or fresh=True) to discard it, or choose another "
+                    "output.")
+            self._write_manifest()
+            self.problems.append(f"the checkpoint's manifest.json was unreadable ({why}); "
+                                 "rebuilt it from the shards, which carry this sweep's key")
+        elif found != self.key:
+            raise ConfigError(
+                f"the checkpoint {str(self.dir)!r} was written by a different sweep "
+                f"(key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
+                "profiles or the rrm_fast version changed). Rerun with --fresh (or "
+                "fresh=True) to discard it, or choose another output."
+            )
+        for tmp in self.dir.glob(".tmp-*.npz"):  # a run killed while saving
+            tmp.unlink(missing_ok=True)
+        return self._load(shards, n_cells, n_mu)
+
+    def _manifest_key(self):
+        """(the manifest's key, None) or (None, why it cannot be read)."""
+        try:
+            data = json.loads(self.manifest.read_text())
+        except FileNotFoundError:
+            return None, "it is missing"
+        except (OSError, ValueError) as exc:
+            return None, f"{type(exc).__name__}: {os_reason(exc)[:80]}"
+        key = data.get("key") if isinstance(data, dict) else None
+        if not isinstance(key, str) or not key:
+            return None, "it holds no key"
+        return key, None
+
+    def _write_manifest(self) -> None:
         self._atomic_write(self.manifest, json.dumps(
             {"key": self.key, "rrm_fast": __version__,
              "created": datetime.datetime.now(datetime.timezone.utc).isoformat()}).encode())
-        return []
 
-    def _load(self) -> list[dict]:
+    def _load(self, paths, n_cells=None, n_mu=None) -> list[dict]:
         shards = []
-        for path in sorted(self.dir.glob("cells-*.npz")):
+        for path in paths:
+            if _tag(path) != self.key[:KEY_TAG]:  # never load another sweep's results
+                self.problems.append(f"removed the checkpoint shard {path.name}: it was "
+                                     "written by another sweep (its key differs)")
+                path.unlink(missing_ok=True)
+                continue
             try:
                 with np.load(path, allow_pickle=False) as data:
-                    shards.append({k: data[k] for k in data.files})
-            except (OSError, ValueError, EOFError):  # unreadable: recompute its cells
+                    shard = {k: data[k] for k in data.files}
+                _check_shard(shard, self.key, n_cells, n_mu)
+            except Exception as exc:  # truncated, a flipped bit (zip CRC), foreign, ...
+                self.problems.append(f"the checkpoint shard {path.name} is unreadable "
+                                     f"({type(exc).__name__}: {os_reason(exc)[:120]}); its "
+                                     "cells are computed again")
                 path.unlink(missing_ok=True)
+                continue
+            shards.append(shard)
+            self.saved_cells += shard["cells"].size
         return shards
 
     def save(self, result: dict) -> Path:
-        """Write one task's results as a shard, atomically."""
-        cells = result["cells"]
-        path = self.dir / f"cells-{int(cells[0]):09d}-{int(cells[-1]):09d}.npz"
+        """Write one task's results as a shard, atomically (StorageError if it cannot)."""
+        path = self.shard_path(result["cells"])
         tmp = self.dir / f".tmp-{uuid.uuid4().hex}.npz"
-        with open(tmp, "wb") as f:
-            np.savez(f, **{k: np.asarray(v) for k, v in result.items()})
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
+        try:
+            with open(tmp, "wb") as f:
+                np.savez(f, key=np.array(self.key),
+                         **{k: np.asarray(v) for k, v in result.items()})
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+            self.saved_cells += len(result["cells"])
+        except OSError as exc:
+            raise StorageError(f"cannot save finished cells in {str(self.dir)!r}: "
+                               f"{os_reason(exc)}{free_space(self.dir)}.") from None
+        finally:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
         return path
 
     def remove(self) -> None:
@@ -218,8 +490,66 @@ class Checkpoint:
     @staticmethod
     def _atomic_write(path: Path, data: bytes) -> None:
         tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}")
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
+        try:
+            with open(tmp, "wb") as f:
+                f.write(data)
+                f.flush()
+                os.fsync(f.fileno())
+            os.replace(tmp, path)
+        finally:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
+
+
+def _tag(path: Path) -> str:
+    """The key tag in a shard's name (``""`` for a name without one)."""
+    m = re.fullmatch(r"cells-\d+-\d+-([0-9a-f]+)\.npz", path.name)
+    return m.group(1) if m else ""
+
+
+def _check_shard(shard: dict, key: str, n_cells=None, n_mu=None) -> None:
+    """Raise ValueError unless ``shard`` is a complete shard of ``key`` fitting the grid."""
+    if str(shard.get("key", "")) != key:
+        raise ValueError("the key inside the shard differs from its name")
+    missing = [k for k in SHARD_FIELDS if k not in shard]
+    if missing:
+        raise ValueError(f"fields missing: {', '.join(missing)}")
+    cells = shard["cells"]
+    n = cells.size
+    if cells.ndim != 1 or n == 0 or cells.dtype.kind not in "iu":
+        raise ValueError("no cell list")
+    if n_cells is not None and (cells.min() < 0 or cells.max() >= n_cells):
+        raise ValueError(f"cells outside 0..{n_cells - 1}")
+    for k in (*MU_FLOATS, "locked_steps", "status"):
+        if shard[k].shape[0] != n or (n_mu is not None and shard[k].shape != (n, n_mu)):
+            raise ValueError(f"{k} has the shape {shard[k].shape}")
+    for k in (*CELL_FLOATS, *CELL_INTS, "error", "warning"):
+        if shard[k].shape != (n,):
+            raise ValueError(f"{k} has the shape {shard[k].shape}")
+
+
+def remove_stale_temporaries(output: Path) -> list[Path]:
+    """Delete the temporary files a killed run left next to ``output``; return them.
+
+    Only this output's own (``.<name>.<8 hex>.tmp`` of :func:`write_netcdf`); call it
+    holding the output's lock.
+    """
+    output = Path(output)
+    pattern = re.compile(rf"\.{re.escape(output.name)}\.[0-9a-f]{{8}}\.tmp")
+    removed = []
+    try:
+        for path in output.parent.iterdir():
+            if pattern.fullmatch(path.name):
+                try:
+                    path.unlink()
+                    removed.append(path)
+                except OSError:
+                    pass
+    except OSError:
+        pass
+    return removed
 
 
 def _versions() -> str:
@@ -358,7 +688,14 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
 
 
 def write_netcdf(ds, path) -> Path:
-    """Write ``ds`` to ``path`` (NetCDF4) atomically: a temporary file, then os.replace."""
+    """Write ``ds`` to ``path`` (NetCDF4) atomically: a temporary file, then os.replace.
+
+    Raises
+    ------
+    StorageError
+        The file cannot be written (disk full, read-only, ...); the temporary file is
+        removed and an existing ``path`` is left as it was.
+    """
     path = Path(path)
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     encoding = {name: {"dtype": str} for name, var in ds.variables.items()
@@ -366,9 +703,14 @@ def write_netcdf(ds, path) -> Path:
     try:
         ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
         os.replace(tmp, path)
+    except (OSError, RuntimeError) as exc:  # netCDF4 reports a full disk as "HDF error"
+        raise StorageError(f"cannot write the result file {str(path)!r}: {os_reason(exc)}"
+                           f"{free_space(path)}.") from None
     finally:
-        if tmp.exists():
-            tmp.unlink()
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
     return path
 
 
@@ -392,7 +734,16 @@ def to_csv(ds, path) -> Path:
         if ds[c].ndim == 0:
             frame[c] = ds[c].values.item()
     tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
-    frame.to_csv(tmp)
-    os.replace(tmp, path)
+    try:
+        frame.to_csv(tmp)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise StorageError(f"cannot write the CSV file {str(path)!r}: {os_reason(exc)}"
+                           f"{free_space(path)}.") from None
+    finally:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
     return path
 
