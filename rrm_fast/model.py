@@ -232,7 +232,8 @@ def check_heights(z):
         raise ProfileError(f"z cannot be read as an array of heights [m]: {exc}") from None
     if z.ndim != 1:
         raise ProfileError(
-            f"z has shape {z.shape}: the profile must be a 1-D array of heights [m]."
+            f"z has shape {z.shape}: the profile must be a 1-D array of heights [m] (or, "
+            "for rrm_fast.simulate, a 2-D areal surface of shape (n_rows, M))."
         )
     if z.size < 3:
         raise ProfileError(

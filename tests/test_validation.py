@@ -56,6 +56,8 @@ def test_bad_profiles(call):
     with raises(ProfileError, "non-finite heights \\(first at index 17"):
         call(z=z)
     with raises(ProfileError, "1-D array"):
+        call(z=np.zeros((2, 10, 10)))
+    with raises(ProfileError, "has 10 samples"):  # a 2-D z is an areal surface
         call(z=np.zeros((10, 10)))
     with raises(ProfileError, "2 samples"):
         call(z=[0.0, 0.0])
