@@ -247,33 +247,6 @@ class Rubber:
         return cls(name or path.stem, description or f"Prony table {path.name}", float(K),
                    float(C), tuple(arms), shift, source=str(path))
 
-    @classmethod
-    def from_master_curve(cls, frequency, storage, loss, *, depth, T_ref, name="fitted",
-                          shift=None, n_arms=None):
-        """Fit a Prony series to a DMA master curve with pyvisco (the ``visco`` extra).
-
-        Parameters
-        ----------
-        frequency : array_like  [Hz]
-        storage, loss : array_like  E' and E'' [Pa]
-        depth : float  tread depth [m]: K = E / depth
-        T_ref : float  temperature of the master curve [K]
-        n_arms : int, optional  reduce the series to this many arms
-        """
-        try:
-            import pyvisco  # noqa: F401
-        except ImportError:
-            raise ParameterError(
-                "fitting a master curve needs pyvisco: pip install 'rrm_fast[visco]' (a CSV "
-                "of Prony terms works without it: Rubber.from_table)."
-            ) from None
-        from ._visco_fit import fit_prony
-
-        e_inf, arms = fit_prony(frequency, storage, loss, T_ref=T_ref, n_arms=n_arms)
-        return cls(name, f"Prony series fitted by pyvisco to a master curve at {T_ref} K",
-                   layer_stiffness(e_inf, depth), 0.0,
-                   tuple((layer_stiffness(e, depth), t) for e, t in arms), shift)
-
 
 # The Kelvin-Voigt rubber of the WS-cone preset (MODEL.md "Reference values").
 WS_KV = Rubber(
@@ -291,8 +264,8 @@ WS_KV = Rubber(
 # with Tg = 223 K, typical of an SBR tread. At 20 degC (a_T = 0.035) every arm is faster
 # than a WS-cone step and the compound acts as a Kelvin-Voigt pair with C ~ 1.2e4 N s m-3,
 # close to the WS preset; colder, its slow arms stiffen and dissipate more. Illustrative,
-# not a measured compound: fit a measured master curve (Rubber.from_master_curve) for a
-# real tread.
+# not a measured compound: use a measured Prony table (Rubber.from_table) for a real
+# tread.
 GENERIC_TREAD = Rubber(
     name="generic_tread",
     description="generic SBR-like tread compound: rubbery 3 MPa / glassy 300 MPa over a "

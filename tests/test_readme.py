@@ -37,3 +37,29 @@ def test_worked_example_prints_what_the_readme_shows():
         assert want.split()[-2:] == next(
             line for line in printed.splitlines() if line.strip().startswith(name)
         ).split()[-2:], name
+
+
+def test_python_blocks_run_in_order_as_one_script(tmp_path):
+    """Every ```python block of the README, in order, saved as one script, runs.
+
+    It runs in a scratch folder holding a copy of configs/ (pointing at the bundled data),
+    so the result files land there, not in the repository.
+    """
+    import os
+    import shutil
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parent.parent
+    shutil.copytree(root / "configs", tmp_path / "configs")
+    for config in (tmp_path / "configs").glob("*.yaml"):  # the bundled data stays put
+        text = config.read_text().replace("../rrm_fast/data", str(root / "rrm_fast" / "data"))
+        config.write_text(text)
+    code = "\n\n".join(re.findall(r"```python\n(.*?)```", README, flags=re.S))
+    script = tmp_path / "readme.py"
+    script.write_text(code)
+    env = dict(os.environ, MPLBACKEND="Agg")
+    run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert (tmp_path / "out" / "grid.nc").is_file() and (tmp_path / "out" / "grid.csv").is_file()

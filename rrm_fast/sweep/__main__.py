@@ -151,11 +151,12 @@ def main(argv=None) -> int:
     if not args.quiet or outcome.n_failed:
         err(outcome.summary())
     path = outcome.path
-    print(f"wrote {path}")
-    if args.csv:
-        print(f"wrote {args.csv}")
-    print(f"open it with: python -c \"import xarray as xr; ds = xr.open_dataset('{path}'); "
-          "print(ds.crr)\"")
+    if not args.quiet:  # --quiet: nothing on success (the exit code says it)
+        print(f"wrote {path}")
+        if args.csv:
+            print(f"wrote {args.csv}")
+        print(f"open it with: python -c \"import xarray as xr; ds = xr.open_dataset('{path}'); "
+              "print(ds.crr)\"")
     return 1 if outcome.n_failed else 0
 
 

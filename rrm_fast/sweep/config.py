@@ -314,6 +314,9 @@ class Execution(_Strict):
     connect_timeout: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
     task_seconds: float = Field(default=1.0, gt=0, allow_inf_nan=False)
     max_cells: int = Field(default=DEFAULT_MAX_CELLS, ge=1)
+    # a local run whose estimated compute is below this [s] runs in threads of this process
+    # (the kernels release the GIL): no cluster to start; 0 always starts the cluster
+    in_process_seconds: float = Field(default=10.0, ge=0, allow_inf_nan=False)
 
     @field_validator("scheduler")
     @classmethod

@@ -400,6 +400,43 @@ def _workers(client) -> int:
     return len(client.scheduler_info(n_workers=-1).get("workers", {}))
 
 
+def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress, log):
+    """A small local sweep in ``n`` threads of this process: no cluster to start.
+
+    The kernels release the GIL, so the threads compute in parallel; results are taken
+    (and checkpointed) here in the calling thread, as they finish.
+    """
+    from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+
+    g = p.grid
+    log(f"running in this process: {n} thread(s) (estimated compute {estimate:.2g} s, "
+        "below execution.in_process_seconds)")
+    warm_up()
+    t0 = time.perf_counter()
+    pool = ThreadPoolExecutor(n, thread_name_prefix="rrm-sweep")
+    try:
+        pending = {}
+        for t in sorted(tasks, key=lambda t: -t.cost):
+            prof = g.profiles[t.profile].profile
+            pending[pool.submit(compute_cells, prof.z, prof.dx, g.cell_params(t.cells),
+                                t.cells)] = t
+        while pending:
+            done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+            for fut in done:
+                t = pending.pop(fut)
+                try:
+                    result = fut.result()
+                except Exception as exc:  # compute_cells records cell errors itself
+                    on_task_error(t, f"task failed: {type(exc).__name__}: {exc}")
+                else:
+                    on_result(result)
+                if progress is not None:
+                    progress.update(1)
+    finally:  # on Ctrl-C: drop what has not started, let the running tasks end
+        pool.shutdown(wait=True, cancel_futures=True)
+    return n, time.perf_counter() - t0
+
+
 def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
     """Execute ``tasks`` on the plan's scheduler, calling ``on_result`` per finished task.
 
@@ -411,6 +448,11 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         The scheduler was lost, or the cluster had no worker for NO_WORKERS_SECONDS.
     """
     g = p.grid
+    n_local = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
+    estimate = sum(t.cost for t in tasks) / p.throughput / n_local  # [s] on n_local threads
+    if p.scheduler == "local" and estimate < p.config.execution.in_process_seconds:
+        return _run_threads(p, tasks, n_local, estimate, on_result, on_task_error, progress,
+                            log)
     if p.scheduler == "synchronous":
         warm_up()
         t0 = time.perf_counter()
@@ -428,7 +470,22 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         if p.scheduler == "local":
             n = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
             log(f"starting a local dask cluster: {n} worker process(es), 1 thread each")
-            cluster = _local_cluster(n)
+            try:
+                cluster = _local_cluster(n)
+            except RuntimeError as exc:
+                if "failed to start" not in str(exc):
+                    raise
+                import __main__
+
+                # the workers import the main module; a script without the guard runs its
+                # sweep again in each of them, and they die
+                raise ConfigError(
+                    "the local dask cluster's worker processes failed to start. If this sweep "
+                    f"runs from a script ({getattr(__main__, '__file__', 'the main module')}), "
+                    "put the sweep under  if __name__ == \"__main__\":  (worker processes "
+                    "import the script again); or run it with execution.scheduler: "
+                    "synchronous."
+                ) from None
             client = Client(cluster, set_as_default=False)
             if p.config.execution.dashboard:
                 log(f"dashboard: {client.dashboard_link}")
@@ -573,7 +630,10 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
     if log is None:
         def log(msg):
             if not quiet:
-                print(msg, file=sys.stderr, flush=True)
+                from tqdm import tqdm
+
+                # above a progress bar, if one is drawn, not inside its line
+                tqdm.write(msg, file=sys.stderr)
     with store.OutputLock(p.output):
         return _execute_locked(p, fresh, quiet, log)
 

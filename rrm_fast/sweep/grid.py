@@ -22,6 +22,7 @@ from __future__ import annotations
 import dataclasses
 import glob
 import math
+import threading
 import typing
 import warnings
 from dataclasses import dataclass
@@ -456,6 +457,11 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
+# warnings.catch_warnings swaps process-wide state: cells run in threads of one process
+# (a small local sweep) take turns recording theirs; the kernels run outside it
+_WARNINGS = threading.Lock()
+
+
 def compute_cells(z, dx, params_list, cells) -> dict:
     """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
@@ -487,7 +493,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     import socket
     import time
 
-    from rrm_fast.model import prepare, run, window_key
+    from rrm_fast.model import batch_groups, batch_steps, prepare, reduce_steps, window_key
 
     started = time.time()
     t0 = time.perf_counter()
@@ -499,26 +505,51 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     out.update({k: np.full(n, np.nan) for k in CELL_FLOATS})
     out.update({k: np.full(n, -1, dtype=np.int64) for k in CELL_INTS})
     errors, kinds, warns = [""] * n, [""] * n, [""] * n
+
+    def failed(i, exc):  # any failure is the cell's, recorded, never fatal
+        err = CellError.of(exc)
+        errors[i], kinds[i] = str(err), err.kind
+
     windows = {}  # cells of a task often share step 1
+    setups = {}
     for i, params in enumerate(params_list):
         try:
-            with warnings.catch_warnings(record=True) as caught:
+            with _WARNINGS, warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 key = window_key(dx, params)
                 # the client checked the heights and every value (config, plan)
                 setup = prepare(z, dx, checked=True, window=windows.get(key), **params)
                 windows[key] = setup.window
-                r = run(setup)
+            setups[i] = setup
             if caught:
                 warns[i] = str(caught[0].message)
-        except Exception as exc:  # any failure is the cell's, recorded, never fatal
-            err = CellError.of(exc)
-            errors[i], kinds[i] = str(err), err.kind
+        except Exception as exc:
+            failed(i, exc)
+    # cells that share a window, kinematics, tread and mu list step together as the lanes
+    # of the batched kernel (identical to one at a time, bit for bit)
+    ready = list(setups)
+    for group in batch_groups([setups[i] for i in ready]):
+        cells_ = [ready[k] for k in group]
+        try:
+            steps = batch_steps([setups[i] for i in cells_])
+        except Exception as exc:
+            for i in cells_:
+                failed(i, exc)
             continue
-        for k in MU_FLOATS + ("locked_steps", "status"):
-            out[k][i] = getattr(r, k)
-        for k in CELL_FLOATS + CELL_INTS:
-            out[k][i] = getattr(r, k)
+        for i, st in zip(cells_, steps):
+            try:
+                with _WARNINGS, warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    r = reduce_steps(setups[i], st)
+                if caught and not warns[i]:
+                    warns[i] = str(caught[0].message)
+            except Exception as exc:
+                failed(i, exc)
+                continue
+            for k in MU_FLOATS + ("locked_steps", "status"):
+                out[k][i] = getattr(r, k)
+            for k in CELL_FLOATS + CELL_INTS:
+                out[k][i] = getattr(r, k)
     out["error"] = np.array(errors, dtype=str)
     out["error_type"] = np.array(kinds, dtype=str)
     out["warning"] = np.array(warns, dtype=str)

@@ -358,31 +358,3 @@ def test_make_tasks_batches_as_the_greedy_loop(small_config, tmp_path):
             got = [t.cells.tolist() for t in tasks]
             assert got == greedy_tasks(p.grid, cells, p.costs, target, 2e4), target
             assert [t.task_id for t in tasks] == list(range(len(tasks)))
-
-
-# --- --max-cells in the CLI's every-flag test ---------------------------------------------
-
-def check_max_cells(flag, cli):
-    """--max-cells raises or lowers the grid-size limit (execution.max_cells)."""
-    out, _ = cli.ok(flag, 12, "--dry-run")
-    assert_in(out, "= 12 cells")
-    assert_in(cli.refused(flag, 11, "--dry-run"), "the grid has 12 cells",
-              "more than the limit of 11", "--max-cells")
-    assert not cli.output.exists()
-
-
-def _register_check():
-    """Give test_sweep_cli's every-flag test its check of --max-cells.
-
-    That test requires a check per option in its CHECKS table; the table's module is
-    edited elsewhere, so the check of this issue's flag is registered from here (both
-    modules are collected before any test runs). Move it into CHECKS when convenient.
-    """
-    try:
-        import test_sweep_cli
-    except ImportError:  # pragma: no cover - run outside tests/sweep
-        return
-    test_sweep_cli.CHECKS.setdefault("max_cells", check_max_cells)
-
-
-_register_check()

@@ -190,7 +190,7 @@ def check_output(flag, cli):
     here = cli.tmp / "cwd"
     here.mkdir()
     cli.monkeypatch.chdir(here)
-    out, err = cli.ok(flag, "sub/elsewhere.nc", "--quiet")
+    out, err = cli.ok(flag, "sub/elsewhere.nc")
     assert (here / "sub" / "elsewhere.nc").exists()
     assert not cli.output.exists() and not (cli.tmp / "sub").exists()
     assert_in(out, f"wrote {here / 'sub' / 'elsewhere.nc'}")
@@ -258,7 +258,7 @@ def check_dry_run(flag, cli):
 
 
 def check_csv(flag, cli):
-    out, err = cli.ok(flag, cli.tmp / "g.csv", "--quiet")
+    out, err = cli.ok(flag, cli.tmp / "g.csv")
     assert_in(out, f"wrote {cli.tmp / 'g.csv'}")
     lines = (cli.tmp / "g.csv").read_text().splitlines()
     assert len(lines) == 12 * 3 + 1 and "crr" in lines[0].split(",")
@@ -276,15 +276,24 @@ def check_quiet(flag, cli):
     _, loud = cli.ok("--output", cli.tmp / "loud.nc")
     assert_in(loud, "12 cells in")  # without it: the summary on stderr
     out, err = cli.ok(flag)
-    assert err == ""
-    assert_in(out, f"wrote {cli.output}")
+    assert err == "" and out == ""  # nothing on success: the exit code says it
+    assert cli.output.is_file()
+
+
+def check_max_cells(flag, cli):
+    """--max-cells raises or lowers the grid-size limit (execution.max_cells)."""
+    out, _ = cli.ok(flag, 12, "--dry-run")
+    assert_in(out, "= 12 cells")
+    assert_in(cli.refused(flag, 11, "--dry-run"), "the grid has 12 cells",
+              "more than the limit of 11", "--max-cells")
+    assert not cli.output.exists()
 
 
 CHECKS = {"help": check_help, "version": check_version, "output": check_output,
           "scheduler": check_scheduler, "workers": check_workers,
           "connect_timeout": check_connect_timeout, "fresh": check_fresh,
           "dry_run": check_dry_run, "csv": check_csv, "no_profiles": check_no_profiles,
-          "quiet": check_quiet}
+          "quiet": check_quiet, "max_cells": check_max_cells}
 
 
 @pytest.mark.parametrize("flag", sorted(OPTIONS))
