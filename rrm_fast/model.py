@@ -224,6 +224,24 @@ def _positive_dx(dx):
     return dx
 
 
+# Heights beyond these look like a unit slip (mm read as m, say), not like a road.
+PLAUSIBLE_HEIGHT = 0.05  # [m] largest |z - mean z|
+PLAUSIBLE_SLOPE = 5.0  # [1] RMS of the sample-to-sample slope
+PLAUSIBLE_CRR = 1.0  # [1]
+
+
+def _plausible_heights(z, dx):
+    """Warn (RRMWarning) when the profile looks like the wrong unit; it is still used."""
+    span = float(np.max(np.abs(z - z.mean())))
+    slope = float(np.sqrt(np.mean(np.square(np.diff(z) / dx))))
+    if span > PLAUSIBLE_HEIGHT or slope > PLAUSIBLE_SLOPE:
+        warnings.warn(
+            f"the profile does not look like a road in metres: heights reach {span:.3g} m "
+            f"from their mean (plausible: < {PLAUSIBLE_HEIGHT} m) and the RMS slope is "
+            f"{slope:.3g} (plausible: < {PLAUSIBLE_SLOPE:g}). z and dx are in metres: "
+            "convert millimetres (z * 1e-3).", RRMWarning, stacklevel=4)
+
+
 def check_heights(z):
     """``z`` as a contiguous float64 1-D array of finite heights, or ProfileError."""
     try:
@@ -409,6 +427,10 @@ def prepare(z, dx, *, checked=False, window=None, prony=None, temperature=None, 
         dx = _positive_dx(dx)
         params = check_parameters(params)
         z = check_heights(z)
+    if params.get("G"):  # a shear layer couples rows: a profile has one (MODEL.md, areal)
+        raise ParameterError(f"G = {params['G']!r} N m-1 couples the rows of an areal "
+                             "surface; this is a 1-D profile: use G = 0 (or an areal z).")
+    _plausible_heights(z, dx)
     rubber_attrs = {}
     arms = ()
     if (given["prony"] is not None or temperature is not None or given["wlf"] is not None
@@ -541,6 +563,11 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
             "lengths). Use a "
             f"profile at least {(2 * block - crr_t.shape[1]) * setup.dx:.3g} m longer for "
             "an error bar.", RRMWarning, stacklevel=4)
+    if np.nanmax(np.abs(crr), initial=0.0) > PLAUSIBLE_CRR:
+        warnings.warn(
+            f"Crr = {float(np.nanmax(np.abs(crr))):.3g} is above {PLAUSIBLE_CRR:g}: no tire rolls "
+            "like that; check the units of z, dx and the rubber (SI: m, N m-3, N s m-3).",
+            RRMWarning, stacklevel=4)
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
     return Result(
         mu_loc=setup.mu, crr=crr, crr_std=crr_std, locked_steps=locked.astype(np.int64),

@@ -139,6 +139,40 @@ def excerpt(value, limit: int = 60) -> str:
     return text if len(text) <= 2 * limit else text[:limit] + "..."
 
 
+_UREG = None
+
+
+def parse_quantity(name: str, text: str, where: str | None = None) -> float:
+    """A number, or a quantity with units (pint), in parameter ``name``'s SI unit."""
+    global _UREG
+    p = PARAMETERS[name]
+    where = where or name
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    import pint
+
+    if _UREG is None:
+        _UREG = pint.UnitRegistry()
+    try:
+        q = _UREG.Quantity(text)
+    except Exception as exc:  # pint raises several unrelated types on bad syntax
+        raise ParameterError(
+            f"{where} = {excerpt(text)} cannot be read as a number with units "
+            f"({excerpt(str(exc))}); write e.g. \"3.0e8\" or a quantity like \"15.5 km/h\" "
+            f"(SI unit of {name}: {p.unit})."
+        ) from None
+    try:
+        return float(q.to(pint_unit(p.unit)).magnitude)
+    except pint.DimensionalityError:
+        raise ParameterError(
+            f"{where} = {excerpt(text)} has the dimension {q.dimensionality} but {name} is in "
+            f"{p.unit} ({_UREG.Unit(pint_unit(p.unit)).dimensionality}); give a value in "
+            f"{p.unit} or a compatible unit."
+        ) from None
+
+
 def check(name: str, value, where: str | None = None):
     """Check one value of parameter ``name`` against the registry and normalise it.
 
@@ -176,6 +210,8 @@ def check(name: str, value, where: str | None = None):
             )
         return value
     bound = {">0": "> 0", ">=0": ">= 0"}[p.bound]
+    if isinstance(value, str):  # "3e8", or a quantity with units as in a config: "22 m/s"
+        value = parse_quantity(name, value, where)
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(
             f"{where} = {excerpt(value)} is not a number: {name} is a finite real {bound} "

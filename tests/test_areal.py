@@ -280,3 +280,13 @@ def test_simulate_dispatches_an_areal_z_and_refuses_shear_on_a_line():
         rrm_fast.simulate(z[0], DX, G=1e3, **kw)
     with pytest.raises(rrm_fast.ParameterError, match="Kelvin-Voigt"):
         rrm_fast.simulate(z, DX, prony=[(1e9, 1e-4)], **kw)
+
+
+def test_a_profile_refuses_shear_on_every_path():
+    """G > 0 on a 1-D profile is an error, also on the sweep's pre-checked path."""
+    from rrm_fast.model import prepare
+
+    kw = rrm_fast.WS_CONE.kwargs(mu_loc=MU)
+    for checked in (False, True):
+        with pytest.raises(rrm_fast.ParameterError, match="couples the rows"):
+            prepare(sine_profile(3000), DX, checked=checked, G=1e3, **kw)

@@ -40,8 +40,10 @@ def test_negative_C_and_mu(call, name):
 
 
 def test_wrong_types(call):
-    with raises(ParameterError, r"K = '3e8' is not a number"):
-        call(K="3e8")
+    with raises(ParameterError, r"K = \[300000000.0\] is not a number"):
+        call(K=[3e8])
+    with raises(ParameterError, r"K = '3e8 m/s' has the dimension"):
+        call(K="3e8 m/s")
     with raises(ParameterError, "mu_loc = \\[\\]"):
         call(mu_loc=[])
     with raises(ParameterError, "kinematics = 'roll' is not one of 'patch', 'rolling'"):
@@ -104,3 +106,23 @@ def test_one_family():
     assert issubclass(ParameterError, RRMError) and issubclass(ProfileError, RRMError)
     assert issubclass(RRMError, ValueError)
     assert rrm_fast.RRMError is RRMError
+
+
+def test_unit_strings_as_in_a_config(call, sine, ws):
+    """simulate reads the same quantities with units a config does (pint)."""
+    plain = simulate(sine, DX, **dict(ws, mu_loc=1e-3))
+    texts = simulate(sine, DX, **dict(ws, mu_loc="1e-3", speed=f"{ws['speed'] * 3.6} km/h",
+                                      radius="29 mm", K="3e8"))
+    assert float(texts.crr[0]) == pytest.approx(float(plain.crr[0]), rel=1e-12)
+
+
+def test_implausible_inputs_warn(ws, sine):
+    """z in millimetres passed as metres: a warning on the heights and on the Crr."""
+    from helpers import warns
+
+    with warns(RRMWarning, "does not look like a road in metres"):
+        simulate(sine * 1e3, DX, **dict(ws, mu_loc=1e-3, contact_length=0.02,
+                                         radius=0.3))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        simulate(sine, DX, **dict(ws, mu_loc=1e-3))

@@ -103,11 +103,7 @@ def to_si(name: str, value: Any, where: str | None = None):
                if isinstance(value, (list, tuple)) else ".")
         )
     if isinstance(value, str):
-        _short(value, where)
-        try:
-            value = float(value)
-        except ValueError:
-            value = _parse_quantity(name, value, where, pint_unit(p.unit), p.unit)
+        _short(value, where)  # numbers and quantities with units: the registry reads them
     return check(name, value, where)
 
 

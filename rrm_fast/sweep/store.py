@@ -566,7 +566,8 @@ def _texture(sp) -> dict:
     """ISO texture measures of a sweep profile, with a note where MPD is undefined."""
     from rrm_fast.profiles import texture_measures
 
-    nan = {"mpd": np.nan, "etd": np.nan, "rsk": np.nan, "rms_slope": np.nan}
+    nan = {"mpd": np.nan, "etd": np.nan, "rsk": np.nan, "rms_slope": np.nan,
+           "mpd_spacing": np.nan}
     try:
         t = texture_measures(sp.profile, spike_alpha=sp.spike_alpha)
     except RRMError as exc:  # too short for an ISO segment, flat, ...: say why
@@ -578,8 +579,10 @@ def _texture(sp) -> dict:
                 f"{100 * t.dropout_fraction:.1f} %; a segment needs <= 5 % and <= 10 %); "
                 f"spike_alpha = {sp.spike_alpha} may be too strict for this texture "
                 "(chipseal: 6)")
+        if t.note and "segments" not in t.note:
+            note = f"MPD undefined: {t.note}"
     return {"mpd": t.mpd, "etd": t.etd, "rsk": t.rsk, "rms_slope": t.rms_slope,
-            "texture_note": note}
+            "texture_note": note, "mpd_spacing": t.spacing}
 
 
 def _coord_value(name, value):
@@ -650,8 +653,15 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         coords[name] = ((), _coord_value(name, value))
 
     tex = [_texture(sp) for sp in grid.profiles]
-    for k in ("mpd", "etd", "rsk", "rms_slope"):
+    for k in ("mpd", "etd", "rsk", "rms_slope", "mpd_spacing"):
         data[k] = ("profile", np.array([t[k] for t in tex], dtype=float))
+    from rrm_fast.profiles import CLEANING_STEPS
+
+    # what the cleaning did to each measured profile (0 for synthetic ones)
+    data["cleaning_touched"] = (("profile", "cleaning_step"), np.array(
+        [[getattr(p, "cleaning_counts", {}).get(step, 0) for step in CLEANING_STEPS]
+         for p in profiles], dtype=np.int64))
+    coords["cleaning_step"] = ("cleaning_step", np.array(list(CLEANING_STEPS), dtype=object))
     data["texture_note"] = ("profile", np.array([t["texture_note"] for t in tex], dtype=object))
     data["profile_set"] = ("profile", np.array([sp.set for sp in grid.profiles], dtype=object))
     data["dx"] = ("profile", np.array([p.dx for p in profiles]))
@@ -728,8 +738,11 @@ def to_csv(ds, path) -> Path:
     pathlib.Path
     """
     path = Path(path)
-    keep = [v for v in ds.data_vars if "sample" not in ds[v].dims]
-    frame = ds[keep].drop_vars([c for c in ds.coords if ds[c].ndim == 0]).to_dataframe()
+    # one row per cell and mu_loc: the heights and the cleaning table stay in the NetCDF
+    keep = [v for v in ds.data_vars
+            if "sample" not in ds[v].dims and "cleaning_step" not in ds[v].dims]
+    drop = [c for c in ds.coords if ds[c].ndim == 0 or c == "cleaning_step"]
+    frame = ds[keep].drop_vars(drop, errors="ignore").to_dataframe()
     for c in ds.coords:
         if ds[c].ndim == 0:
             frame[c] = ds[c].values.item()
