@@ -142,11 +142,12 @@ def excerpt(value, limit: int = 60) -> str:
 _UREG = None
 
 
-def parse_quantity(name: str, text: str, where: str | None = None) -> float:
-    """A number, or a quantity with units (pint), in parameter ``name``'s SI unit."""
+def quantity(text: str, unit: str, where: str, what: str) -> float:
+    """``text`` (a number, or a quantity with units read by pint) in ``unit`` (UDUNITS).
+
+    ``what`` names the quantity in messages; errors are ParameterError.
+    """
     global _UREG
-    p = PARAMETERS[name]
-    where = where or name
     try:
         return float(text)
     except ValueError:
@@ -161,16 +162,21 @@ def parse_quantity(name: str, text: str, where: str | None = None) -> float:
         raise ParameterError(
             f"{where} = {excerpt(text)} cannot be read as a number with units "
             f"({excerpt(str(exc))}); write e.g. \"3.0e8\" or a quantity like \"15.5 km/h\" "
-            f"(SI unit of {name}: {p.unit})."
+            f"(SI unit of {what}: {unit})."
         ) from None
     try:
-        return float(q.to(pint_unit(p.unit)).magnitude)
+        return float(q.to(pint_unit(unit)).magnitude)
     except pint.DimensionalityError:
         raise ParameterError(
-            f"{where} = {excerpt(text)} has the dimension {q.dimensionality} but {name} is in "
-            f"{p.unit} ({_UREG.Unit(pint_unit(p.unit)).dimensionality}); give a value in "
-            f"{p.unit} or a compatible unit."
+            f"{where} = {excerpt(text)} has the dimension {q.dimensionality} but {what} is in "
+            f"{unit} ({_UREG.Unit(pint_unit(unit)).dimensionality}); give a value in "
+            f"{unit} or a compatible unit."
         ) from None
+
+
+def parse_quantity(name: str, text: str, where: str | None = None) -> float:
+    """A number, or a quantity with units (pint), in parameter ``name``'s SI unit."""
+    return quantity(text, PARAMETERS[name].unit, where or name, name)
 
 
 def check(name: str, value, where: str | None = None):

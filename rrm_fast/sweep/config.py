@@ -33,7 +33,7 @@ from pydantic import (BaseModel, ConfigDict, Field, PrivateAttr, ValidationError
 
 from rrm_fast.errors import ConfigError
 from rrm_fast.model import MAX_PROFILE_SAMPLES
-from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, excerpt, pint_unit
+from rrm_fast.params import PARAMETERS, REQUIRED, Parameter, check, excerpt, quantity
 from rrm_fast.profiles.clean import CleaningOptions
 from rrm_fast.profiles.io import READER_OPTIONS
 
@@ -53,16 +53,6 @@ MAX_PROBLEMS = 10  # validation problems quoted in one message
 
 
 # The config's sections and bounds come from the model's registry (rrm_fast.params).
-_UREG = None
-
-
-def _ureg():
-    global _UREG
-    if _UREG is None:
-        import pint
-
-        _UREG = pint.UnitRegistry()
-    return _UREG
 
 
 def to_si(name: str, value: Any, where: str | None = None):
@@ -119,28 +109,6 @@ def _short(text, where):
         raise ValueError(f"{where} = {excerpt(text)} is {len(text)} characters long: a value "
                          f"is a number or a number with units (at most {MAX_VALUE_CHARS} "
                          "characters), e.g. \"15.5 km/h\".")
-
-
-def _parse_quantity(name, text, where, unit, si):
-    import pint
-
-    ureg = _ureg()
-    try:
-        q = ureg.Quantity(text)
-    except Exception as exc:  # pint raises several unrelated types on bad syntax
-        raise ValueError(
-            f"{where} = {excerpt(text)} cannot be read as a number with units "
-            f"({_clip(exc)}); write e.g. "
-            f"\"3.0e8\" or a quantity like \"15.5 km/h\" (SI unit of {name}: {si})."
-        ) from None
-    try:
-        return float(q.to(unit).magnitude)
-    except pint.DimensionalityError:
-        raise ValueError(
-            f"{where} = {excerpt(text)} has the dimension {q.dimensionality} but {name} is "
-            f"in {si} "
-            f"({ureg.Unit(unit).dimensionality}); give a value in {si} or a compatible unit."
-        ) from None
 
 
 class _Strict(BaseModel):
@@ -203,7 +171,7 @@ class _ProfileEntry(_Strict):
             try:
                 return float(value)
             except ValueError:
-                return _parse_quantity(info.field_name, value, info.field_name, "m", "m")
+                return quantity(value, "m", info.field_name, info.field_name)
         return value
 
     @model_validator(mode="after")

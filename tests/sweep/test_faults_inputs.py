@@ -262,7 +262,8 @@ def test_dry_run_of_a_million_cells_answers_in_seconds(small_config, write_confi
     tasks = int(re.search(r"tasks: (\d+)", out).group(1))
     assert 100 < tasks < 5000  # about 1 s each, not one per hundred cells
     assert seconds < 15, seconds  # (72 s before planning was vectorised)
-    assert rss < 600 * 2**20, rss  # about 270 MB of it are the imports
+    # the issue: under 1 GB (a cold numba cache compiles the probe cell: ~700 MB here)
+    assert rss < 2**30, rss
 
 
 # --- the vectorised planning equals the per-cell checks ----------------------------------
