@@ -235,7 +235,9 @@ def captif(config, output):
         captif_paths()["station_0"].parent / "station_*.dat"), "dx": 5.0e-5}]
     c["sweep"] = {"K": [1e8, 2e8, 3e8, 5e8], "C": {"start": 0, "stop": 4e4, "num": 5},
                   "kinematics": ["patch", "rolling"], "mu_loc": [0.0, 1e-3]}
-    c["execution"] = {"scheduler": "local", "workers": 2, "task_seconds": 1e-6}
+    # in_process_seconds 0: worker processes even for this small grid (they are killed)
+    c["execution"] = {"scheduler": "local", "workers": 2, "task_seconds": 1e-6,
+                      "in_process_seconds": 0}
     return c
 
 

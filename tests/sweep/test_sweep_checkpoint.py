@@ -194,8 +194,8 @@ def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, capsys, sch
     n_cells = 3 * 4 * 5 * len(c["sweep"]["kinematics"])
     c["output"] = "interrupted.nc"
     c["execution"]["scheduler"] = scheduler
-    if scheduler == "local":
-        c["execution"]["workers"] = 2
+    if scheduler == "local":  # worker processes, not the in-process threads of small grids
+        c["execution"].update(workers=2, in_process_seconds=0)
     path = tmp_path / "interrupted.yaml"
     path.write_text(yaml.safe_dump(c))
     parts = tmp_path / "interrupted.nc.parts"

@@ -121,8 +121,12 @@ def test_local_cluster_gives_identical_values(small_config, tmp_path):
     """The embedded LocalCluster: 2 worker processes (a few seconds to start)."""
     config = many_tasks(small_config)
     ref = run_on(config, tmp_path, "synchronous")
-    local = run_on(config, tmp_path, "local", workers=2)
+    config.setdefault("execution", {})["in_process_seconds"] = 0  # the processes, always
+    local = run_on(config, tmp_path, "local", workers=2).load()
     assert_same_values(ref, local)
+    threads = run_on(dict(config, execution=dict(config["execution"], in_process_seconds=60)),
+                     tmp_path, "local", workers=2)  # a small grid: threads of this process
+    assert_same_values(ref, threads)
 
 
 def test_unreachable_scheduler_is_named(small_config, tmp_path, capsys):
