@@ -20,6 +20,7 @@ path, the OS reason and the free space, and leaves no temporary file.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import errno
 import hashlib
@@ -464,23 +465,17 @@ class Checkpoint:
     def save(self, result: dict) -> Path:
         """Write one task's results as a shard, atomically (StorageError if it cannot)."""
         path = self.shard_path(result["cells"])
-        tmp = self.dir / f".tmp-{uuid.uuid4().hex}.npz"
         try:
-            with open(tmp, "wb") as f:
+            with replacing(path, self.dir / f".tmp-{uuid.uuid4().hex}.npz") as tmp, \
+                    open(tmp, "wb") as f:
                 np.savez(f, key=np.array(self.key),
                          **{k: np.asarray(v) for k, v in result.items()})
                 f.flush()
                 os.fsync(f.fileno())
-            os.replace(tmp, path)
             self.saved_cells += len(result["cells"])
         except OSError as exc:
             raise StorageError(f"cannot save finished cells in {str(self.dir)!r}: "
                                f"{os_reason(exc)}{free_space(self.dir)}.") from None
-        finally:
-            try:
-                tmp.unlink(missing_ok=True)
-            except OSError:
-                pass
         return path
 
     def remove(self) -> None:
@@ -489,18 +484,11 @@ class Checkpoint:
 
     @staticmethod
     def _atomic_write(path: Path, data: bytes) -> None:
-        tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex}")
-        try:
-            with open(tmp, "wb") as f:
-                f.write(data)
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, path)
-        finally:
-            try:
-                tmp.unlink(missing_ok=True)
-            except OSError:
-                pass
+        with replacing(path, path.with_name(f".{path.name}.{uuid.uuid4().hex}")) as tmp, \
+                open(tmp, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
 
 
 def _tag(path: Path) -> str:
@@ -697,6 +685,28 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     return ds
 
 
+@contextlib.contextmanager
+def replacing(path: Path, tmp: Path):
+    """Write ``tmp`` in the block; it then replaces ``path`` atomically (os.replace).
+
+    The temporary file never outlives the block, whatever is raised in it; ``path`` is
+    only ever the old file or the whole new one.
+    """
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        try:
+            tmp.unlink(missing_ok=True)
+        except OSError:
+            pass
+
+
+def _output_tmp(path: Path) -> Path:
+    """The temporary name of a final file (a later run removes leftovers by this pattern)."""
+    return path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
+
+
 def write_netcdf(ds, path) -> Path:
     """Write ``ds`` to ``path`` (NetCDF4) atomically: a temporary file, then os.replace.
 
@@ -707,20 +717,14 @@ def write_netcdf(ds, path) -> Path:
         removed and an existing ``path`` is left as it was.
     """
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     encoding = {name: {"dtype": str} for name, var in ds.variables.items()
                 if var.dtype.kind in "OU"}
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
-        os.replace(tmp, path)
+        with replacing(path, _output_tmp(path)) as tmp:
+            ds.to_netcdf(tmp, engine="netcdf4", encoding=encoding)
     except (OSError, RuntimeError) as exc:  # netCDF4 reports a full disk as "HDF error"
         raise StorageError(f"cannot write the result file {str(path)!r}: {os_reason(exc)}"
                            f"{free_space(path)}.") from None
-    finally:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
     return path
 
 
@@ -746,17 +750,11 @@ def to_csv(ds, path) -> Path:
     for c in ds.coords:
         if ds[c].ndim == 0:
             frame[c] = ds[c].values.item()
-    tmp = path.with_name(f".{path.name}.{uuid.uuid4().hex[:8]}.tmp")
     try:
-        frame.to_csv(tmp)
-        os.replace(tmp, path)
+        with replacing(path, _output_tmp(path)) as tmp:
+            frame.to_csv(tmp)
     except OSError as exc:
         raise StorageError(f"cannot write the CSV file {str(path)!r}: {os_reason(exc)}"
                            f"{free_space(path)}.") from None
-    finally:
-        try:
-            tmp.unlink(missing_ok=True)
-        except OSError:
-            pass
     return path
 
