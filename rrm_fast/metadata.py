@@ -46,6 +46,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "cleaning_step": ("", "cleaning step of the profile reader (rrm_fast.profiles.CLEANING_STEPS)"),
     "texture_note": ("", "why a profile's texture measures are undefined (empty when defined)"),
     "error": ("", "error of a failed cell, 'Class: message' (empty when it ran)"),
+    "warning": ("", "first warning of a cell (coarse window, implausible input or Crr, ...)"),
     "error_type": ("", "exception class of a failed cell (empty when it ran)"),
 }
 # The model parameters as coordinates: units and long names from the registry.

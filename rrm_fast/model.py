@@ -565,8 +565,9 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
             "an error bar.", RRMWarning, stacklevel=4)
     if np.nanmax(np.abs(crr), initial=0.0) > PLAUSIBLE_CRR:
         warnings.warn(
-            f"Crr = {float(np.nanmax(np.abs(crr))):.3g} is above {PLAUSIBLE_CRR:g}: no tire rolls "
-            "like that; check the units of z, dx and the rubber (SI: m, N m-3, N s m-3).",
+            f"|Crr| = {float(np.nanmax(np.abs(crr))):.3g} is above {PLAUSIBLE_CRR:g}, beyond any "
+            "measured tire: check the units of z, dx and the rubber (SI: m, N m-3, N s m-3); "
+            "with them right, steep slopes under a damped tread make Eq. 2 large.",
             RRMWarning, stacklevel=4)
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
     return Result(

@@ -622,6 +622,7 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         data[k] = (dims, a[k].reshape(shape))
     data["error"] = (dims, results.error.astype(str).reshape(shape))
     data["error_type"] = (dims, results.error_type.astype(str).reshape(shape))
+    data["warning"] = (dims, results.warning.astype(str).reshape(shape))
 
     profiles = [sp.profile for sp in grid.profiles]
     coords = {"profile": ("profile", np.array([p.name for p in profiles], dtype=object))}
