@@ -150,12 +150,15 @@ def test_a_task_that_always_kills_its_worker_fails_after_bounded_sends(
     err = capsys.readouterr().err
     assert code == 1, err
     assert len(marker.read_text().splitlines()) == sweep_execute.MAX_SENDS
-    assert_in(err, "1 cell(s) FAILED", "task failed on the cluster 3 times",
-              "KilledWorker")
+    assert_in(err, "cell(s) FAILED", "task failed on the cluster 3 times", "KilledWorker")
     ds = xr.open_dataset(tmp_path / "grid.nc")
     ref = reference(c, tmp_path)
     failed = ds.error.values != ""
-    assert failed.sum() == 1 and failed.ravel()[5]
+    assert failed.ravel()[5]
+    # a task queued on the same worker can die with it on each of the three sends (a
+    # known limit, NOTES.md): any other failed cell must be such a KilledWorker
+    others = np.delete(ds.error.values.ravel(), 5)
+    assert all("KilledWorker" in e for e in others if e), others
     for var in ("crr", "crr_std", "status"):
         a, b = ds[var].values, ref[var].values
         keep = ~failed.reshape(failed.shape + (1,) * (a.ndim - failed.ndim))
