@@ -60,12 +60,19 @@ KERNEL = textwrap.dedent("""
     out = {}
     for label, mu in (("one_mu", [1e-3]), ("ten_mu", list(np.linspace(0, 1e-2, 10)))):
         s = prepare(z, 5e-5, **dict(rrm_fast.WS_CONE.kwargs(), mu_loc=mu))
-        run(s)
-        times = []
-        for _ in range(21):
-            t0 = time.perf_counter(); run(s); times.append(time.perf_counter() - t0)
         work = (z.size - 2 * s.window.half_slots - 2) * s.window.n_slots
-        out[label] = work / sorted(times)[10]
+        variants = {label: {}}
+        try:
+            run(s, audit=False)
+            variants[label + "_no_audit"] = {"audit": False}
+        except TypeError:  # a release before the energy audit's switch
+            pass
+        for name, kw in variants.items():
+            run(s, **kw)
+            times = []
+            for _ in range(21):
+                t0 = time.perf_counter(); run(s, **kw); times.append(time.perf_counter() - t0)
+            out[name] = work / sorted(times)[10]
     print(json.dumps(out))
 """)
 
@@ -133,7 +140,7 @@ def main(argv=None) -> int:
         subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)],
                        capture_output=True)
     med = {n: {k: statistics.median(v) for k, v in r.items()} for n, r in results.items()}
-    eps = {n: {k: statistics.median(r[k] for r in rs) for k in ("one_mu", "ten_mu")}
+    eps = {n: {k: statistics.median(r[k] for r in rs) for k in rs[0]}
            for n, rs in rates.items()}
     p, c = med["previous"], med["current"]
     lines = [
@@ -152,6 +159,9 @@ def main(argv=None) -> int:
         f"{c['large_1'] / c['large_2']:.2f} | |",
         f"| one-cell kernel, one mu [element-steps/s] | {eps['previous']['one_mu']:.3g} | "
         f"{eps['current']['one_mu']:.3g} | {eps['current']['one_mu'] / eps['previous']['one_mu']:.2f} |",
+        f"| one-cell kernel, one mu, energy audit off [element-steps/s] | "
+        f"{eps['previous']['one_mu']:.3g} | {eps['current']['one_mu_no_audit']:.3g} | "
+        f"{eps['current']['one_mu_no_audit'] / eps['previous']['one_mu']:.2f} |",
         f"| one-cell kernel, ten mu / one mu [time] | "
         f"{eps['previous']['one_mu'] / eps['previous']['ten_mu']:.2f} | "
         f"{eps['current']['one_mu'] / eps['current']['ten_mu']:.2f} | |",

@@ -87,9 +87,11 @@ def kernel_case(name, length, mu, repeats, numpy_repeats):
     n_steps = setup.n_steps
     work = n_steps * n_slots
     t_kernel, _ = timed(lambda: run(setup), repeats)
+    t_plain, _ = timed(lambda: run(setup, audit=False), repeats)
     out = {"case": name, "length_m": length, "n_mu": len(mu), "slots": n_slots,
            "steps": n_steps, "element_steps": work, "kernel_s": t_kernel,
-           "kernel_eps": work / t_kernel}
+           "kernel_eps": work / t_kernel, "no_audit_s": t_plain, "no_audit_eps": work / t_plain,
+           "audit_cost": t_kernel / t_plain}
     if numpy_repeats:
         t_numpy, _ = timed(lambda: run(setup, engine="numpy"), numpy_repeats)
         out.update(numpy_s=t_numpy, numpy_eps=work / t_numpy, speedup=t_numpy / t_kernel)
@@ -136,6 +138,7 @@ def batch_case(name, length, mu, repeats):
     n_slots, n_steps = s0.window.n_slots, s0.n_steps
     work = len(setups) * n_steps * n_slots
     t_batch, _ = timed(lambda: batch_steps(setups), repeats)
+    t_plain, _ = timed(lambda: batch_steps(setups, audit=False), repeats)
     t_one, _ = timed(lambda: [one_cell_steps(s) for s in setups], repeats)
     t_run_batch, _ = timed(lambda: run_batch(setups), repeats)
     t_run, _ = timed(lambda: [run(s) for s in setups], repeats)
@@ -144,6 +147,8 @@ def batch_case(name, length, mu, repeats):
     return {"case": name, "length_m": length, "n_mu": len(mu), "cells": len(setups),
             "slots": n_slots, "steps": n_steps, "element_steps": work,
             "batch_s": t_batch, "batch_eps": work / t_batch,
+            "no_audit_s": t_plain, "no_audit_eps": work / t_plain,
+            "audit_cost": t_batch / t_plain,
             "one_cell_s": t_one, "one_cell_eps": work / t_one, "speedup": t_one / t_batch,
             "floor_eps": n_steps * n_slots / t_floor,
             "over_floor": t_batch / (len(setups) * t_floor),
@@ -200,16 +205,18 @@ def markdown(res) -> str:
         f"numpy {m['numpy']}, numba {m['numba']}, rrm_fast {m['rrm_fast']}; "
         "medians over repeats, compilation excluded.",
         "",
-        "| case | slots | mu values | kernel [element-steps/s] | numpy version | speed-up | "
-        "floor (vectorised) | kernel / floor | kernel / strict floor |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| case | slots | mu values | kernel [element-steps/s] | without the energy audit | "
+        "audit's cost [time] | numpy version | speed-up | floor (vectorised) | kernel / floor "
+        "| kernel / strict floor |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for k in res["kernel"]:
         numpy = f"{k['numpy_eps']:.3g}" if "numpy_eps" in k else "-"
         speed = f"{k['speedup']:.0f}x" if "speedup" in k else "-"
         lines.append(
             f"| {k['case']} ({k['length_m']:g} m) | {k['slots']} | {k['n_mu']} | "
-            f"{k['kernel_eps']:.3g} | {numpy} | {speed} | {k['floor_eps']:.3g} | "
+            f"{k['kernel_eps']:.3g} | {k['no_audit_eps']:.3g} | {k['audit_cost']:.2f}x | "
+            f"{numpy} | {speed} | {k['floor_eps']:.3g} | "
             f"{k['over_floor']:.2f} | {k['over_floor_strict']:.2f} |")
     mu = res["mu_cost"]
     lines += ["", "Ten mu values cost " + ", ".join(
@@ -222,14 +229,15 @@ def markdown(res) -> str:
         lines += ["", f"Batched kernel: {BATCH} cells of one profile and window (the case's C "
                       "and speed spread), one thread; every lane gives the one-cell kernel's "
                       "bits.", "",
-                  "| case | slots | mu values | batched [element-steps/s] | one-cell kernel | "
-                  "batched / one-cell | floor (vectorised) | batched / floor | "
-                  "run_batch / run (with the reduction) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+                  "| case | slots | mu values | batched [element-steps/s] | without the energy "
+                  "audit | one-cell kernel | batched / one-cell | floor (vectorised) | "
+                  "batched / floor | run_batch / run (with the reduction) |",
+                  "|---|---|---|---|---|---|---|---|---|---|"]
         for k in res["batch"]:
             lines.append(
                 f"| {k['case']} ({k['length_m']:g} m) | {k['slots']} | {k['n_mu']} | "
-                f"{k['batch_eps']:.3g} | {k['one_cell_eps']:.3g} | {k['speedup']:.2f}x | "
+                f"{k['batch_eps']:.3g} | {k['no_audit_eps']:.3g} | {k['one_cell_eps']:.3g} | "
+                f"{k['speedup']:.2f}x | "
                 f"{k['floor_eps']:.3g} | {k['over_floor']:.2f} | {k['run_speedup']:.2f}x |")
         cost = res["batch_mu_cost"]
         lines += ["", "In the batch ten mu values cost " + ", ".join(

@@ -373,24 +373,48 @@ def _finite_sums(a, count, total):
 
 
 @njit(nogil=True)
-def _element_update(a, w_prev, phi0, s, d, area, beta, sums):
-    """Eq. 3's outcome for a vector of elements; returns F_k, w_new and the updated sums.
+def _element_force(a, w_prev, phi0, d, area, beta, total, crr0):
+    """Eq. 3's outcome for a vector of elements: F_k, w_new, sum F and sum F phi(mu_0).
 
     F_k = A max(0, g_k - w_free), w = max(g_k, w_free) = w_free + F_k / A, and 0 on a
-    void (a = +inf). ``sums`` = (sum F, sum F phi(mu_0), sum F s, damper sum
-    (w - w_prev)^2 over rubber, released w_prev^2 over voids, stored w^2).
+    void (a = +inf).
     """
     zero = _fill(a, 0.0)
-    inf = _fill(a, math.inf)
     g = d - a
     u = _where_gt(g, zero, g, zero)
     f = area * u
-    w_new = _where_lt(a, inf, _fma(beta, w_prev, u), zero)
-    dw = w_new - w_prev
+    w_new = _where_lt(a, _fill(a, math.inf), _fma(beta, w_prev, u), zero)
+    return f, w_new, total + f, _fma(f, phi0, crr0)
+
+
+@njit(nogil=True)
+def _rubber_force(a, w_prev, phi0, d, area, beta, total, crr0):
+    """:func:`_element_force` on a road without voids: the same bits, fewer operations.
+
+    Only the padding slots have a = +inf there, and their state stays 0, so the void
+    select returns what it would select anyway.
+    """
+    zero = _fill(a, 0.0)
+    g = d - a
+    u = _where_gt(g, zero, g, zero)
+    f = area * u
+    return f, _fma(beta, w_prev, u), total + f, _fma(f, phi0, crr0)
+
+
+@njit(nogil=True)
+def _element_update(a, w_prev, phi0, s, d, area, beta, sums):
+    """:func:`_element_force` and the energy audit's sums (MODEL.md "Energy audit").
+
+    ``sums`` = (sum F, sum F phi(mu_0), sum F s, damper sum (w - w_prev)^2 over rubber,
+    released w_prev^2 over voids, stored w^2).
+    """
+    inf = _fill(a, math.inf)
     total, crr0, slope, damped, released, stored = sums
+    f, w_new, total, crr0 = _element_force(a, w_prev, phi0, d, area, beta, total, crr0)
+    dw = w_new - w_prev
     return f, w_new, (
-        total + f,
-        _fma(f, phi0, crr0),
+        total,
+        crr0,
         _fma(f, s, slope),
         _where_lt(a, inf, _fma(dw, dw, damped), damped),
         _where_lt(a, inf, released, _fma(w_prev, w_prev, released)),
@@ -400,21 +424,13 @@ def _element_update(a, w_prev, phi0, s, d, area, beta, sums):
 
 @njit(nogil=True)
 def _rubber_update(a, w_prev, phi0, s, d, area, beta, sums):
-    """:func:`_element_update` on a road without voids: the same bits, fewer operations.
-
-    Only the padding slots have a = +inf there, and their state stays 0, so the void
-    selects return what they would select anyway and ``released`` stays +0.0.
-    """
-    zero = _fill(a, 0.0)
-    g = d - a
-    u = _where_gt(g, zero, g, zero)
-    f = area * u
-    w_new = _fma(beta, w_prev, u)
-    dw = w_new - w_prev
+    """:func:`_element_update` on a road without voids (``released`` stays +0.0)."""
     total, crr0, slope, damped, released, stored = sums
+    f, w_new, total, crr0 = _rubber_force(a, w_prev, phi0, d, area, beta, total, crr0)
+    dw = w_new - w_prev
     return f, w_new, (
-        total + f,
-        _fma(f, phi0, crr0),
+        total,
+        crr0,
         _fma(f, s, slope),
         _fma(dw, dw, damped),
         released,
@@ -529,6 +545,25 @@ def _window_update(a, wn, phi0, sn, d, area, beta, force):
 
 
 @njit(nogil=True)
+def _window_force(a, wn, phi0, d, area, beta, force):
+    """:func:`_window_update` without the energy audit: sum F and sum F phi(mu_0) only."""
+    dv = _splat4(d)
+    zero = _splat4(0.0)
+    t0, c0, t1, c1 = zero, zero, zero, zero
+    for i in range(0, a.shape[0], CLASSES):
+        f, w_new, t0, c0 = _element_force(_load4(a, i), _load4(wn, i), _load4(phi0, i), dv,
+                                          area, beta, t0, c0)
+        _store(force, i, f)
+        _store(wn, i, w_new)
+        j = i + 4
+        f, w_new, t1, c1 = _element_force(_load4(a, j), _load4(wn, j), _load4(phi0, j), dv,
+                                          area, beta, t1, c1)
+        _store(force, j, f)
+        _store(wn, j, w_new)
+    return _hsum(t0 + t1), _hsum(c0 + c1)
+
+
+@njit(nogil=True)
 def _window_dot(x, y):
     """sum_i x_i y_i in the documented order."""
     zero = _splat4(0.0)
@@ -580,8 +615,8 @@ def _window_tangential(force, phi, first, sums):
 
 @njit(nogil=True, cache=True)
 def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
-          chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
-          stored_t, slope_t):
+          chunk, audit, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t,
+          released_t, stored_t, slope_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
 
     Parameters
@@ -600,6 +635,7 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     delta_start : float  warm start of the first load-balance solve [m]
     chunk : int  steps per block of the Eq. 2 factor table (kept small enough to stay in
         cache: a table over a whole long profile made ten mu values cost 2.6x one)
+    audit : bool  compute the energy audit's sums (False leaves their outputs unwritten)
     crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
         Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
         in-contact / rubber slots, locked element count ([mu, n]).
@@ -648,18 +684,22 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
         d_prev = d
         count, total = _window_offsets(h, road[first:first + n_pad], wn, beta_v, guess, a)
         d, in_contact = _window_newton(a, target, guess, count, total)  # Eq. 3
-        # Forces, states and Eq. 4 for the first mu in one pass.
-        total, acc, acc_s, damped, released, stored = _window_update(
-            a, wn, phi[0, o:o + n_pad], slope[first:first + n_pad], d, area_v, beta_v, force)
-        if rolling:  # the element on sample `first` leaves the window with its state
-            released += wn[0] * wn[0]
+        # Forces, states and Eq. 4 for the first mu in one pass (and the audit's sums).
+        if audit:
+            total, acc, acc_s, damped, released, stored = _window_update(
+                a, wn, phi[0, o:o + n_pad], slope[first:first + n_pad], d, area_v, beta_v,
+                force)
+            if rolling:  # the element on sample `first` leaves the window with its state
+                released += wn[0] * wn[0]
+            damped_t[n] = damped
+            released_t[n] = released
+            stored_t[n] = stored
+            slope_t[n] = acc_s / load
+        else:
+            total, acc = _window_force(a, wn, phi[0, o:o + n_pad], d, area_v, beta_v, force)
         moment = _window_dot(force, h_slope) if with_moment else 0.0
         delta_t[n] = d
         load_t[n] = total
-        damped_t[n] = damped
-        released_t[n] = released
-        stored_t[n] = stored
-        slope_t[n] = acc_s / load
         moment_t[n] = moment / load
         contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
@@ -1090,56 +1130,78 @@ def _batch_newton(a, target, d, count, total, part):
 
 
 @njit(nogil=True, inline="always")
-def _update_row(a, w, phi0, slope, first, d, area, beta, a_at, w_at, i, sums, voids):
+def _update_row(a, w, phi0, slope, first, d, area, beta, a_at, w_at, i, sums, voids, audit):
     """One row of the update pass (slot i, every cell): w stored, F over a, sums updated.
 
-    The forces overwrite the offsets (no longer needed this step) rather than filling a
-    third array: with a third 17 kB array the pass no longer ran from the L1 cache and
-    took 1.6x as long.
+    Without ``audit`` only sums 0 and 1 (sum F, sum F phi(mu_0)) change. The forces
+    overwrite the offsets (no longer needed this step) rather than filling a third array:
+    with a third 17 kB array the pass no longer ran from the L1 cache and took 1.6x as long.
     """
-    if voids:
-        f, w_new, sums = _element_update(_loadb(a, a_at), _loadb(w, w_at),
-                                         _splatb(_at(phi0, i)), _splatb(_at(slope, first + i)),
-                                         d, area, beta, sums)
+    ai = _loadb(a, a_at)
+    wi = _loadb(w, w_at)
+    p0 = _splatb(_at(phi0, i))
+    if audit:
+        si = _splatb(_at(slope, first + i))
+        if voids:
+            f, w_new, sums = _element_update(ai, wi, p0, si, d, area, beta, sums)
+        else:
+            f, w_new, sums = _rubber_update(ai, wi, p0, si, d, area, beta, sums)
     else:
-        f, w_new, sums = _rubber_update(_loadb(a, a_at), _loadb(w, w_at),
-                                        _splatb(_at(phi0, i)), _splatb(_at(slope, first + i)),
-                                        d, area, beta, sums)
+        if voids:
+            f, w_new, t, c = _element_force(ai, wi, p0, d, area, beta, sums[0], sums[1])
+        else:
+            f, w_new, t, c = _rubber_force(ai, wi, p0, d, area, beta, sums[0], sums[1])
+        sums = (t, c, sums[2], sums[3], sums[4], sums[5])
     _store(a, a_at, f)
     _store(w, w_at, w_new)
     return sums
 
 
 @njit(nogil=True, inline="always")
-def _batch_update(a, w, rolling, sample_rows, phi0, slope, first, d, area, beta, part, voids):
+def _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows, w0, w1, voids, audit):
+    """Classes r and r + 1 of the update pass: their two sets of six accumulators."""
+    b = BATCH
+    zero = _splatb(0.0)
+    s0 = (zero, zero, zero, zero, zero, zero)
+    s1 = s0
+    a0 = r * n_rows * b
+    a1 = a0 + n_rows * b
+    for m in range(n_rows):
+        i = r + CLASSES * m
+        s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b, w0 + m * b, i,
+                         s0, voids, audit)
+        s1 = _update_row(a, w, phi0, slope, first, d, area, beta, a1 + m * b, w1 + m * b,
+                         i + 1, s1, voids, audit)
+    return s0, s1
+
+
+@njit(nogil=True, inline="always")
+def _batch_update(a, w, rolling, sample_rows, phi0, slope, first, d, area, beta, part, voids,
+                  audit):
     """New states of every cell (in place), the forces over ``a``, and the step's sums.
 
-    Two classes per loop (12 accumulators: as many as the registers hold).
+    Two classes per loop (12 accumulators: as many as the registers hold; 4 without the
+    audit). Each combination of ``voids`` and ``audit`` is its own loop, so that neither
+    is tested per element.
     """
     b = BATCH
     n_rows = a.shape[0] // (b * CLASSES)
-    zero = _splatb(0.0)
     for r in range(0, CLASSES, 2):
-        s0 = (zero, zero, zero, zero, zero, zero)
-        s1 = s0
         w0 = _state_row(rolling, first, r, n_rows, sample_rows) * b
         w1 = _state_row(rolling, first, r + 1, n_rows, sample_rows) * b
-        a0 = r * n_rows * b
-        a1 = a0 + n_rows * b
-        if voids:
-            for m in range(n_rows):
-                i = r + CLASSES * m
-                s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b,
-                                 w0 + m * b, i, s0, True)
-                s1 = _update_row(a, w, phi0, slope, first, d, area, beta, a1 + m * b,
-                                 w1 + m * b, i + 1, s1, True)
+        if audit:
+            if voids:
+                s0, s1 = _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows,
+                                      w0, w1, True, True)
+            else:
+                s0, s1 = _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows,
+                                      w0, w1, False, True)
+        elif voids:
+            s0, s1 = _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows,
+                                  w0, w1, True, False)
         else:
-            for m in range(n_rows):
-                i = r + CLASSES * m
-                s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b,
-                                 w0 + m * b, i, s0, False)
-                s1 = _update_row(a, w, phi0, slope, first, d, area, beta, a1 + m * b,
-                                 w1 + m * b, i + 1, s1, False)
+            s0, s1 = _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows,
+                                  w0, w1, False, False)
         for k in range(6):
             _store(part, (k * CLASSES + r) * b, s0[k])
             _store(part, (k * CLASSES + r + 1) * b, s1[k])
@@ -1222,7 +1284,7 @@ def _batch_tangential(force, phi, o, part, out):
 
 @njit(nogil=True, cache=True)
 def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots,
-                delta_start, chunk, crr_t, delta_t, load_t, moment_t, contact_t, locked_t,
+                delta_start, chunk, audit, crr_t, delta_t, load_t, moment_t, contact_t, locked_t,
                 damped_t, released_t, stored_t, slope_t):
     """:func:`_roll` for B = ``BATCH`` cells of one profile, window, tread and mu list.
 
@@ -1269,20 +1331,21 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         d, in_contact = _batch_newton(a, target, guess, count, total, part)
         total, acc, acc_s, damped, released, stored = _batch_update(
             a, w, rolling, sample_rows, phi[0, o:o + n_pad], slope, first, d, area_v,
-            beta_v, part, voids)
-        if rolling:  # the element on sample `first` leaves the window with its state
-            leaving = _loadb(w, ((first % CLASSES) * sample_rows + first // CLASSES) * b)
-            released = released + leaving * leaving
+            beta_v, part, voids, audit)
+        if audit:
+            if rolling:  # the element on sample `first` leaves the window with its state
+                leaving = _loadb(w, ((first % CLASSES) * sample_rows + first // CLASSES) * b)
+                released = released + leaving * leaving
+            _put(damped_t, n, n_steps, damped)
+            _put(released_t, n, n_steps, released)
+            _put(stored_t, n, n_steps, stored)
+            _put(slope_t, n, n_steps, acc_s / load_v)
         if with_moment:
             moment = _batch_dot(a, h_slope, part)  # a holds F now
         else:
             moment = _splatb(0.0)
         _put(delta_t, n, n_steps, d)
         _put(load_t, n, n_steps, total)
-        _put(damped_t, n, n_steps, damped)
-        _put(released_t, n, n_steps, released)
-        _put(stored_t, n, n_steps, stored)
-        _put(slope_t, n, n_steps, acc_s / load_v)
         _put(moment_t, n, n_steps, moment / load_v)
         _put(contact_t, n, n_steps,
              in_contact / _splatb(rubber_below[last] - rubber_below[first]))
@@ -1321,12 +1384,19 @@ def padded_window(h, h_slope):
     return hp, sp
 
 
-def _outputs(n_mu, n_steps, cells=None):
-    """The per-step output arrays; with ``cells``, one leading row per cell."""
+AUDIT_KEYS = ("damped", "released", "stored", "slope")  # the energy audit's per-step sums
+
+
+def _outputs(n_mu, n_steps, cells=None, audit=True):
+    """The per-step output arrays; with ``cells``, one leading row per cell.
+
+    Without ``audit`` the audit's arrays are empty (the kernels leave them unwritten).
+    """
     lead = () if cells is None else (cells,)
     out = {k: np.empty(lead + ((n_mu, n_steps) if k == "crr" else (n_steps,)))
-           for k in ("crr", "delta", "load", "moment", "contact", "damped", "released",
-                     "stored", "slope")}
+           for k in ("crr", "delta", "load", "moment", "contact")}
+    for k in AUDIT_KEYS:
+        out[k] = np.empty(lead + (n_steps if audit else 0,))
     out["locked"] = np.zeros(lead + (n_mu, n_steps), dtype=np.int64)
     return out
 
@@ -1335,27 +1405,32 @@ _ORDER = ("crr", "delta", "load", "moment", "contact", "locked", "damped", "rele
           "stored", "slope")
 
 
+def _without_audit(out, audit):
+    """The dict a caller sees: the audit's keys only when they were computed."""
+    return out if audit else {k: v for k, v in out.items() if k not in AUDIT_KEYS}
+
+
 def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start, n_steps,
-               chunk=CHUNK):
+               chunk=CHUNK, audit=True):
     """Allocate the per-step outputs for ``n_steps`` steps and run the compiled time loop.
 
     Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
-    ``moment``, ``contact``, the audit sums ``damped``, ``released``, ``stored``,
-    ``slope`` (N_s,), ``locked`` (n_mu, N_s): one contiguous row per mu.
+    ``moment``, ``contact``, ``locked`` (n_mu, N_s): one contiguous row per mu; with
+    ``audit`` also the audit sums ``damped``, ``released``, ``stored``, ``slope`` (N_s,).
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
     half_slots = (h.shape[0] - 1) // 2
     hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
-    out = _outputs(mu.shape[0], n_steps)
+    out = _outputs(mu.shape[0], n_steps, audit=audit)
     _roll(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
           bool(rolling), float(beta), float(area), float(load), int(half_slots),
-          float(delta_start), int(chunk), *(out[k] for k in _ORDER))
-    return out
+          float(delta_start), int(chunk), bool(audit), *(out[k] for k in _ORDER))
+    return _without_audit(out, audit)
 
 
 def run_batch_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start,
-                     n_steps, chunk=CHUNK):
+                     n_steps, chunk=CHUNK, audit=True):
     """The batched time loop for up to ``BATCH`` cells; one :func:`run_kernel` dict per cell.
 
     ``beta``, ``area``, ``load`` and ``delta_start`` hold one value per cell; everything
@@ -1375,12 +1450,11 @@ def run_batch_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, del
     half_slots = (h.shape[0] - 1) // 2
     hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
     n_mu = mu.shape[0]
-    out = _outputs(n_mu, n_steps, BATCH)
+    out = _outputs(n_mu, n_steps, BATCH, audit=audit)
     _roll_batch(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
-                bool(rolling), *lanes[:3], int(half_slots), lanes[3], int(chunk),
+                bool(rolling), *lanes[:3], int(half_slots), lanes[3], int(chunk), bool(audit),
                 *(out[k].reshape(-1) for k in _ORDER))
-    cells = [{k: out[k][c] for k in _ORDER} for c in range(n_cells)]
-    return cells
+    return [_without_audit({k: out[k][c] for k in _ORDER}, audit) for c in range(n_cells)]
 
 
 def run_arms_kernel(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, delta_start,

@@ -49,7 +49,7 @@ class Result:
     n_avg: int
     delta0: float
     dx: float
-    crr_dissipation: np.ndarray
+    crr_dissipation: np.ndarray | None  # None: run without the energy audit
     crr_sem: np.ndarray
     sem_block: int
     steps: dict | None = field(default=None, repr=False)
@@ -544,8 +544,10 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     crr_t = steps["crr"][:, n0:]  # (mu, step): the reductions run along contiguous rows
     locked = steps["locked"][:, n0:].sum(axis=1)
     wedge = locked > 0
-    dissipated, stored = energy_steps(setup, steps)
-    damping = float(dissipated[n0:].mean()) / (setup.load * setup.dx)
+    audited = "damped" in steps  # run(..., audit=False) leaves the audit's sums out
+    if audited:
+        dissipated, stored = energy_steps(setup, steps)
+        damping = float(dissipated[n0:].mean()) / (setup.load * setup.dx)
     # sixteen blocks, none shorter than the memory of a step (one window plus five
     # relaxation lengths, the warm-up): blocks that grow with the profile keep the
     # estimate honest where Crr_n is correlated beyond one block (MODEL.md)
@@ -554,7 +556,7 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
         crr = np.where(wedge, np.nan, crr_t.mean(axis=1))
         crr_std = np.where(wedge, np.nan, crr_t.std(axis=1))
         # friction work per step = (Crr_n W - sum F s) dx: Eq. 2 is s F plus the friction
-        friction = crr - float(steps["slope"][n0:].mean())
+        friction = crr - float(steps["slope"][n0:].mean()) if audited else None
         crr_sem = np.where(wedge, np.nan, batch_sem(crr_t, block))
     if crr_t.shape[1] // block < 2:
         warnings.warn(
@@ -576,8 +578,10 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
         contact_fraction=float(steps["contact"][n0:].mean()),
         delta_mean=float(steps["delta"][n0:].mean()), half_slots=setup.window.half_slots,
         n_warm=n0, n_avg=int(crr_t.shape[1]), delta0=setup.window.delta0, dx=setup.dx,
-        crr_dissipation=damping + friction, crr_sem=crr_sem, sem_block=block,
-        steps=dict(steps, dissipated=dissipated, stored_energy=stored) if keep_steps else None,
+        crr_dissipation=damping + friction if audited else None, crr_sem=crr_sem,
+        sem_block=block,
+        steps=(None if not keep_steps else dict(steps, dissipated=dissipated,
+                                                  stored_energy=stored) if audited else steps),
     )
 
 
@@ -587,8 +591,8 @@ def _start(setup: Setup) -> float:
     return delta0 if math.isfinite(delta0) else 0.0
 
 
-def _kernel_steps(setup: Setup) -> dict:
-    """The one-cell kernel's per-step outputs for ``setup``."""
+def _kernel_steps(setup: Setup, audit=True) -> dict:
+    """The one-cell kernel's per-step outputs for ``setup`` (the arms' loop always audits)."""
     w = setup.window
     arms = setup.arms
     if arms is not None:
@@ -597,14 +601,20 @@ def _kernel_steps(setup: Setup) -> dict:
                                setup.n_steps, arms.alpha, arms.gamma, arms.k_eff, arms.phi1,
                                arms.kphi2, arms.half_inv_k)
     return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
-                      setup.beta, setup.area, setup.load, _start(setup), setup.n_steps)
+                      setup.beta, setup.area, setup.load, _start(setup), setup.n_steps,
+                      audit=audit)
 
 
-def run(setup: Setup, keep_steps=False, engine="kernel") -> Result:
-    """Run step 2 on a prepared :class:`Setup` (``engine="numpy"`` runs the slow reference)."""
+def run(setup: Setup, keep_steps=False, engine="kernel", audit=True) -> Result:
+    """Run step 2 on a prepared :class:`Setup` (``engine="numpy"`` runs the slow reference).
+
+    ``audit=False`` skips the energy audit's sums in the Kelvin-Voigt kernel (MODEL.md
+    "Energy audit"; faster, see the README's performance section): the Result's
+    ``crr_dissipation`` is then None. Every other output keeps its bits.
+    """
     w = setup.window
     if engine == "kernel":
-        steps = _kernel_steps(setup)
+        steps = _kernel_steps(setup, audit)
     elif engine == "numpy":
         from .reference import roll_reference
 
@@ -697,13 +707,13 @@ def _batch_bytes(setup: Setup) -> int:
     return BATCH * setup.n_steps * 8 * (8 + 2 * setup.mu.size)
 
 
-def batch_steps(setups) -> list:
+def batch_steps(setups, audit=True) -> list:
     """Per-step outputs of compatible setups (one batch of :func:`batch_groups`).
 
     Runs the batched kernel when it pays (at least ``MIN_BATCH`` cells, outputs within
     ``BATCH_BYTES``), otherwise the one-cell kernel cell by cell: either way each dict is
     the one :func:`run` reduces for that setup, bit for bit. Pass each to
-    :func:`reduce_steps`.
+    :func:`reduce_steps`. ``audit=False``: without the energy audit (see :func:`run`).
     """
     setups = list(setups)
     if not 1 <= len(setups) <= BATCH:
@@ -720,13 +730,13 @@ def batch_steps(setups) -> list:
     # never share a batch with Kelvin-Voigt cells (_batch_key).
     if (len(setups) < MIN_BATCH or _batch_bytes(setups[0]) > BATCH_BYTES
             or setups[0].arms is not None):
-        return [_kernel_steps(s) for s in setups]
+        return [_kernel_steps(s, audit) for s in setups]
     s0 = setups[0]
     w = s0.window
     return run_batch_kernel(s0.z, w.h, w.h_slope, s0.void, s0.mu, s0.dx, s0.rolling,
                             [s.beta for s in setups], [s.area for s in setups],
                             [s.load for s in setups], [_start(s) for s in setups],
-                            s0.n_steps)
+                            s0.n_steps, audit=audit)
 
 
 def reduce_steps(setup: Setup, steps: dict, keep_steps=False) -> Result:
@@ -734,8 +744,8 @@ def reduce_steps(setup: Setup, steps: dict, keep_steps=False) -> Result:
     return _reduce(setup, steps, keep_steps)
 
 
-def run_batch(setups, keep_steps=False, width=BATCH) -> list:
-    """``[run(s, keep_steps) for s in setups]``, bit for bit, compatible cells batched.
+def run_batch(setups, keep_steps=False, width=BATCH, audit=True) -> list:
+    """``[run(s, keep_steps, audit=audit) for s in setups]``, bit for bit, batched.
 
     The setups are grouped by :func:`batch_groups`; each group runs through
     :func:`batch_steps` and each cell is reduced as soon as its group is done (warnings
@@ -745,14 +755,14 @@ def run_batch(setups, keep_steps=False, width=BATCH) -> list:
     setups = list(setups)
     results = [None] * len(setups)
     for group in batch_groups(setups, width):
-        for i, steps in zip(group, batch_steps([setups[i] for i in group])):
+        for i, steps in zip(group, batch_steps([setups[i] for i in group], audit)):
             results[i] = _reduce(setups[i], steps, keep_steps)
     return results
 
 
-def compute(z, dx, *, timeseries=False, engine="kernel", **params) -> Result:
+def compute(z, dx, *, timeseries=False, engine="kernel", audit=True, **params) -> Result:
     """Validate, run and reduce one simulation; returns a :class:`Result` of plain numbers."""
-    return run(prepare(z, dx, **params), keep_steps=timeseries, engine=engine)
+    return run(prepare(z, dx, **params), keep_steps=timeseries, engine=engine, audit=audit)
 
 
 def to_dataset(result: Result, params: dict | None = None):
@@ -765,7 +775,6 @@ def to_dataset(result: Result, params: dict | None = None):
             "crr": (mu, result.crr),
             "crr_std": (mu, result.crr_std),
             "crr_sem": (mu, result.crr_sem),
-            "crr_dissipation": (mu, result.crr_dissipation),
             "locked_steps": (mu, result.locked_steps),
             "status": (mu, result.status),
             "crr_moment": ((), result.crr_moment),
@@ -777,6 +786,8 @@ def to_dataset(result: Result, params: dict | None = None):
                "n_avg": result.n_avg, "delta0": result.delta0,
                "sem_block": result.sem_block},
     )
+    if result.crr_dissipation is not None:
+        ds["crr_dissipation"] = (mu, result.crr_dissipation)
     if result.steps is not None:
         s = result.steps
         n_steps = s["delta"].shape[0]
@@ -785,9 +796,10 @@ def to_dataset(result: Result, params: dict | None = None):
             crr_t=(("step", "mu_loc"), s["crr"].T),
             delta_t=(("step",), s["delta"]),
             load_t=(("step",), s["load"]),
-            dissipation_t=(("step",), s["dissipated"]),
-            energy_t=(("step",), s["stored_energy"]),
         ).assign_coords(step=np.arange(n_steps), x=("step", x))
+        if "dissipated" in s:
+            ds = ds.assign(dissipation_t=(("step",), s["dissipated"]),
+                           energy_t=(("step",), s["stored_energy"]))
     if params:
         for key, value in params.items():
             if value is not None:
@@ -798,7 +810,7 @@ def to_dataset(result: Result, params: dict | None = None):
 def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
              kinematics="patch", geometry="deformed", K_static=None, contact_length=None,
              groove_pitch=None, groove_width=0.0, timeseries=False, prony=None,
-             temperature=None, wlf=None, arrhenius=None, rubber=None, G=0.0):
+             temperature=None, wlf=None, arrhenius=None, rubber=None, G=0.0, audit=True):
     """Roll a tire over a road profile and return its rolling resistance (the RRM).
 
     A 2-D ``z`` of shape (n_rows, M) runs the areal model (:func:`rrm_fast.areal.
@@ -839,8 +851,9 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     prony : sequence of (float, float), optional
         Maxwell arms (K_i [N m-3], tau_i [s]) in parallel with (K, C): the generalised
         element of MODEL.md "Generalised tread rubber". None or empty: Kelvin-Voigt.
-    temperature : float, optional
-        Rubber temperature [K]; needs ``wlf`` or ``arrhenius``. C and every tau_i are
+    temperature : float or str, optional
+        Rubber temperature [K], or a string with units (``"20 degC"``); needs ``wlf`` or
+        ``arrhenius``. C and every tau_i are
         multiplied by the shift factor a_T (1 exactly at T_ref).
     wlf : (C1, C2, T_ref), optional
         WLF shift: log10 a_T = -C1 (T - T_ref) / (C2 + T - T_ref), C2 and T_ref in K.
@@ -852,6 +865,11 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     G : float
         Transverse shear stiffness of the tread layer [N m-1] coupling the rows of an
         areal ``z``; must be 0 for a 1-D ``z``.
+    audit : bool
+        Compute the energy audit (``crr_dissipation``, and ``dissipation_t``/``energy_t``
+        with ``timeseries``; MODEL.md "Energy audit"). False leaves those variables out
+        and runs the Kelvin-Voigt kernel faster (the README's performance section says by
+        how much); every other output is bit for bit the same.
 
     Returns
     -------
@@ -891,7 +909,7 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
                     groove_pitch=groove_pitch, groove_width=groove_width, prony=prony,
                     temperature=temperature, wlf=wlf, arrhenius=arrhenius, rubber=rubber,
                     **rubber_kw)
-    return to_dataset(run(setup, keep_steps=timeseries),
+    return to_dataset(run(setup, keep_steps=timeseries, audit=audit),
                       dict(setup.params, **setup.rubber_attrs))
 
 

@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from rrm_fast import RRMError
-from rrm_fast.kernel import BATCH, CHUNK, run_batch_kernel, run_kernel
+from rrm_fast.kernel import AUDIT_KEYS, BATCH, CHUNK, run_batch_kernel, run_kernel
 from rrm_fast.model import (MIN_BATCH, batch_groups, batch_steps, compute, prepare,
                             reduce_steps, run, run_batch)
 
@@ -47,11 +47,15 @@ def assert_same_result(got, want, label=""):
             assert np.array_equal(got.steps[key], want.steps[key], equal_nan=True), (label, key)
 
 
-def one_cell(setup):
+def run_kernel_of(setup, audit=True):
     w = setup.window
     start = w.delta0 if math.isfinite(w.delta0) else 0.0
     return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
-                      setup.beta, setup.area, setup.load, start, setup.n_steps)
+                      setup.beta, setup.area, setup.load, start, setup.n_steps, audit=audit)
+
+
+def one_cell(setup):
+    return run_kernel_of(setup)
 
 
 def batched(setups, chunk=CHUNK):
@@ -242,3 +246,31 @@ def test_batch_results_match_compute(sine, ws):
     got = run_batch([prepare(sine, 5e-5, **dict(ws, mu_loc=1e-3, speed=V)) for V in speeds])
     for r, V in zip(got, speeds):
         assert_same_result(r, compute(sine, 5e-5, **dict(ws, mu_loc=1e-3, speed=V)))
+
+
+@pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    kinematics=st.sampled_from(["patch", "rolling"]),
+    geometry=st.sampled_from(["deformed", "circle"]),
+    grooves=st.booleans(),
+    given_length=st.booleans(),
+    n_mu=st.sampled_from([1, 3, 10]),
+)
+def test_without_the_audit_every_other_output_keeps_its_bits(seed, kinematics, geometry,
+                                                             grooves, given_length, n_mu):
+    setups = random_batch(seed, kinematics, geometry, grooves, given_length, BATCH, n_mu)
+    assume(setups is not None)
+    plain = batch_steps(setups, audit=False)
+    assert len(plain) == len(setups)
+    for c, (got, setup) in enumerate(zip(plain, setups)):
+        audited = one_cell(setup)
+        alone = run_kernel_of(setup, audit=False)
+        assert set(got) == set(alone) == set(audited) - set(AUDIT_KEYS), f"cell {c}"
+        for key in got:
+            assert np.array_equal(got[key], audited[key], equal_nan=True), (c, key)
+            assert np.array_equal(alone[key], audited[key], equal_nan=True), (c, key)
+    r = run_batch(setups, audit=False)[0]
+    assert r.crr_dissipation is None
+    assert np.array_equal(r.crr, run(setups[0]).crr, equal_nan=True)

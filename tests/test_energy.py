@@ -170,3 +170,15 @@ def test_crr_sem_is_an_upper_bound_on_rolling(ws):
         means.append(r.crr[0])
         sems.append(r.crr_sem[0])
     assert np.std(means, ddof=1) < math.sqrt(np.mean(np.square(sems)))
+
+
+@pytest.mark.parametrize("kinematics", ["patch", "rolling"])
+def test_simulate_without_the_audit_leaves_its_variables_out(ws, sine, kinematics):
+    kw = dict(ws, kinematics=kinematics, mu_loc=[0.0, 0.01], timeseries=True)
+    full = rrm_fast.simulate(sine, DX, **kw)
+    plain = rrm_fast.simulate(sine, DX, audit=False, **kw)
+    gone = {"crr_dissipation", "dissipation_t", "energy_t"}
+    assert gone <= set(full.data_vars)
+    assert set(plain.data_vars) == set(full.data_vars) - gone
+    for name in plain.data_vars:
+        assert np.array_equal(plain[name], full[name], equal_nan=True), name
