@@ -32,7 +32,8 @@ from .kernel import CHUNK, FAST, _friction_factors, _newton, _tangential_sums
 from .model import Result, Setup, _reduce, prepare, to_dataset
 from .reference import solve_load_sorted
 
-__all__ = ["simulate_areal", "compute_areal", "prepare_areal", "run_areal", "ArealSetup",
+__all__ = ["simulate_areal", "compute_areal", "prepare_areal", "run_areal", "areal_steps",
+           "reduce_areal_steps", "ArealSetup",
            "ArealResult", "to_dataset_areal", "check_areal_heights", "check_shear",
            "lcp_step", "roll_areal_reference", "lcp_step_reference", "path_laplacian",
            "release_weights", "AREAL_VARIABLES"]
@@ -931,17 +932,9 @@ def roll_areal_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width,
 # ---------------------------------------------------------------------------------------
 
 #: Units and long names of the outputs the areal model adds to those of rrm_fast.simulate
-#: (candidates for rrm_fast.metadata.VARIABLES).
-AREAL_VARIABLES = {
-    "crr_row": ("1", "each tread row's share of Crr, Eq. 4 summed over the row's elements "
-                     "(sums over rows to crr)"),
-    "load_row": ("N", "mean normal load carried by each tread row (sums over rows to W)"),
-    "row": ("1", "tread row index, across the tread"),
-    "y": ("m", "row centre across the tread, from the tire's mid-plane"),
-    "G": ("N m-1", "transverse shear stiffness of the tread layer (Pasternak)"),
-    "n_rows": ("1", "number of tread rows"),
-    "row_width": ("m", "width of one tread row, width / n_rows"),
-}
+#: (declared in rrm_fast.metadata.VARIABLES, which the sweep's files use too).
+AREAL_VARIABLES = {k: metadata.VARIABLES[k]
+                   for k in ("crr_row", "load_row", "row", "y", "G", "n_rows", "row_width")}
 
 
 def check_shear(G) -> float:
@@ -1091,14 +1084,7 @@ def run_areal(setup: ArealSetup, keep_steps=False, engine="kernel",
     w = line.window
     p = line.params
     if engine == "kernel":
-        start = w.delta0 if math.isfinite(w.delta0) else 0.0
-        gamma = setup.gamma
-        steps = run_areal_kernel(
-            setup.z, w.h, w.h_slope, line.void, line.mu, line.dx, line.rolling, line.beta,
-            line.load, start, setup.n_steps, line.n_warm, area=setup.area, k_e=setup.k_e,
-            gamma=gamma, element=setup.element,
-            omega=release_weights(setup.n_rows, p["K"], p["C"], setup.dt, gamma),
-            shear_ratio=gamma / p["K"], check=check_lcp)
+        steps = areal_steps(setup, check_lcp)
     elif engine == "numpy":
         steps = roll_areal_reference(
             setup.z, line.dx, h=w.h, h_slope=w.h_slope, rubber=line.void == 0.0, mu=line.mu,
@@ -1106,6 +1092,30 @@ def run_areal(setup: ArealSetup, keep_steps=False, engine="kernel",
             speed=p["speed"], n_steps=setup.n_steps, G=setup.G if setup.n_rows > 1 else 0.0)
     else:
         raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
+    return _reduce_areal(setup, steps, keep_steps)
+
+
+def areal_steps(setup: ArealSetup, check_lcp=False) -> dict:
+    """The compiled kernel's per-step outputs for ``setup`` (what :func:`run_areal` reduces).
+
+    With :func:`reduce_areal_steps` this is :func:`run_areal`, in two parts: a caller that
+    records warnings around the reduction need not hold them around the kernel.
+    """
+    line = setup.line
+    w = line.window
+    p = line.params
+    start = w.delta0 if math.isfinite(w.delta0) else 0.0
+    gamma = setup.gamma
+    return run_areal_kernel(
+        setup.z, w.h, w.h_slope, line.void, line.mu, line.dx, line.rolling, line.beta,
+        line.load, start, setup.n_steps, line.n_warm, area=setup.area, k_e=setup.k_e,
+        gamma=gamma, element=setup.element,
+        omega=release_weights(setup.n_rows, p["K"], p["C"], setup.dt, gamma),
+        shear_ratio=gamma / p["K"], check=check_lcp)
+
+
+def reduce_areal_steps(setup: ArealSetup, steps: dict, keep_steps=False) -> ArealResult:
+    """MODEL.md "Averaging" of :func:`areal_steps`' outputs: the result of run_areal()."""
     return _reduce_areal(setup, steps, keep_steps)
 
 

@@ -22,6 +22,11 @@ class ConfigError(RRMError):
     """A sweep configuration is invalid (key, value and fix named)."""
 
 
+class MissingDependencyError(RRMError, ImportError):
+    """An optional dependency is needed for this feature and is not installed (the extra
+    that brings it is named)."""
+
+
 class RRMWarning(UserWarning):
     """A result can be computed but may not be converged (e.g. a coarse contact window)."""
 

@@ -41,13 +41,23 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "sha256": ("", "SHA-256 checksum of the cleaned profile heights and spacing"),
     "z": ("m", "cleaned road profile heights (NaN-padded)"),
     "n_samples": ("1", "number of samples of the profile"),
-    "mpd_spacing": ("m", "ISO 13473-1 resampling interval the MPD was computed at (0.5 or 1 mm)"),
+    "mpd_spacing": ("m", "ISO 13473-1 resampling interval the MPD was computed at (0.5 or 1 "
+                         "mm from the data, or the profile entry's spacing)"),
     "cleaning_touched": ("1", "samples each cleaning step touched (dropouts filled, spikes, ...)"),
     "cleaning_step": ("", "cleaning step of the profile reader (rrm_fast.profiles.CLEANING_STEPS)"),
     "texture_note": ("", "why a profile's texture measures are undefined (empty when defined)"),
     "error": ("", "error of a failed cell, 'Class: message' (empty when it ran)"),
     "warning": ("", "first warning of a cell (coarse window, implausible input or Crr, ...)"),
     "error_type": ("", "exception class of a failed cell (empty when it ran)"),
+    # the areal (3-D) model (rrm_fast.areal) and areal sweeps
+    "crr_row": ("1", "each tread row's share of Crr, Eq. 4 summed over the row's elements "
+                     "(sums over rows to crr)"),
+    "load_row": ("N", "mean normal load carried by each tread row (sums over rows to W)"),
+    "row": ("1", "tread row index, across the tread"),
+    "y": ("m", "row centre across the tread, from the tire's mid-plane"),
+    "n_rows": ("1", "number of tread rows (1 for a line)"),
+    "row_width": ("m", "width of one tread row, width / n_rows"),
+    "dy": ("m", "row spacing of an areal strip across travel (NaN for a line)"),
 }
 # The model parameters as coordinates: units and long names from the registry.
 VARIABLES.update({name: (p.unit or "", p.long_name) for name, p in PARAMETERS.items()})

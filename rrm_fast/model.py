@@ -418,6 +418,8 @@ def prepare(z, dx, *, checked=False, window=None, prony=None, temperature=None, 
     """
     given = {"prony": prony, "wlf": wlf, "arrhenius": arrhenius}
     _with_rubber(rubber, params, given)
+    if temperature is not None:  # the registry's bounds and units ("20 degC"), as configs
+        temperature = check("temperature", temperature)
     if checked:
         z = np.ascontiguousarray(z, dtype=np.float64)
         dx = float(dx)
@@ -810,7 +812,8 @@ def to_dataset(result: Result, params: dict | None = None):
 def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
              kinematics="patch", geometry="deformed", K_static=None, contact_length=None,
              groove_pitch=None, groove_width=0.0, timeseries=False, prony=None,
-             temperature=None, wlf=None, arrhenius=None, rubber=None, G=0.0, audit=True):
+             temperature=None, wlf=None, arrhenius=None, rubber=None, G=0.0, audit=True,
+             self_heating=None):
     """Roll a tire over a road profile and return its rolling resistance (the RRM).
 
     A 2-D ``z`` of shape (n_rows, M) runs the areal model (:func:`rrm_fast.areal.
@@ -870,6 +873,11 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
         with ``timeseries``; MODEL.md "Energy audit"). False leaves those variables out
         and runs the Kelvin-Voigt kernel faster (the README's performance section says by
         how much); every other output is bit for bit the same.
+    self_heating : dict, optional
+        ``{"h_c": W K-1, "tol": K, "max_iter": n}``: the tread heats above the ambient
+        ``temperature`` until the dissipated power crr_dissipation W V equals
+        h_c (T - T_a) (MODEL.md "Self-heating"; needs a shift law and one mu_loc value).
+        None (the default): the rubber is at ``temperature``.
 
     Returns
     -------
@@ -879,7 +887,9 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
         ``n_warm``, ``n_avg``, ``delta0`` and the inputs (every parameter but mu_loc, the
         coordinate; K_static filled in, None values left out; C at the temperature);
         with a rubber model also ``temperature``, ``shift_factor``, ``wlf`` or
-        ``arrhenius``, and ``prony_K``, ``prony_tau`` (tau_i at the temperature).
+        ``arrhenius``, and ``prony_K``, ``prony_tau`` (tau_i at the temperature); with
+        ``self_heating`` ``temperature`` is the one found and ``ambient_temperature``,
+        ``self_heating_power``, ``_residual``, ``_iterations``, ``_converged`` say how.
 
     Raises
     ------
@@ -888,7 +898,8 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     """
     if np.ndim(z) == 2:
         given = [k for k, v in (("prony", prony), ("temperature", temperature), ("wlf", wlf),
-                                ("arrhenius", arrhenius), ("rubber", rubber)) if v]
+                                ("arrhenius", arrhenius), ("rubber", rubber),
+                                ("self_heating", self_heating)) if v]
         if given:
             raise ParameterError(f"{', '.join(given)}: the areal model takes the Kelvin-Voigt "
                                  "rubber (K, C) only; give a 1-D z for Prony arms.")
@@ -903,12 +914,17 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
         raise ParameterError(f"G = {G!r} N m-1 couples the rows of an areal surface: give a "
                              "2-D z of shape (n_rows, M), or G=0 for a profile.")
     rubber_kw = {k: v for k, v in (("K", K), ("C", C)) if v is not None}
-    setup = prepare(z, dx, radius=radius, width=width, load=load, speed=speed,
-                    mu_loc=mu_loc, kinematics=kinematics, geometry=geometry,
-                    K_static=K_static, contact_length=contact_length,
-                    groove_pitch=groove_pitch, groove_width=groove_width, prony=prony,
-                    temperature=temperature, wlf=wlf, arrhenius=arrhenius, rubber=rubber,
-                    **rubber_kw)
+    kw = dict(radius=radius, width=width, load=load, speed=speed, mu_loc=mu_loc,
+              kinematics=kinematics, geometry=geometry, K_static=K_static,
+              contact_length=contact_length, groove_pitch=groove_pitch,
+              groove_width=groove_width, prony=prony, temperature=temperature, wlf=wlf,
+              arrhenius=arrhenius, rubber=rubber, **rubber_kw)
+    if self_heating is not None:
+        from .heating import simulate_self_heating
+
+        return simulate_self_heating(z, dx, self_heating, timeseries=timeseries,
+                                     audit=audit, **kw)
+    setup = prepare(z, dx, **kw)
     return to_dataset(run(setup, keep_steps=timeseries, audit=audit),
                       dict(setup.params, **setup.rubber_attrs))
 

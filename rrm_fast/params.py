@@ -108,6 +108,10 @@ PARAMETERS: dict[str, Parameter] = dict([
     # areal model only (rrm_fast.areal): 0 for a 1-D profile
     _p("G", "G_s", "N m-1", "transverse shear stiffness of the tread layer (Pasternak)",
        "rubber", "Areal (3-D) model", bound=">=0", default=0.0, example="1e4"),
+    # needs a shift law (wlf or arrhenius); None: the rubber at its reference state
+    _p("temperature", "T", "K", "rubber temperature", "rubber",
+       "Generalised tread rubber", default=None, nullable=True,
+       example='293.15 or "20 degC"', max=1000.0),
 ])
 
 
@@ -157,7 +161,7 @@ def quantity(text: str, unit: str, where: str, what: str) -> float:
     if _UREG is None:
         _UREG = pint.UnitRegistry()
     try:
-        q = _UREG.Quantity(text)
+        q = _offset_quantity(text)
     except Exception as exc:  # pint raises several unrelated types on bad syntax
         raise ParameterError(
             f"{where} = {excerpt(text)} cannot be read as a number with units "
@@ -172,6 +176,24 @@ def quantity(text: str, unit: str, where: str, what: str) -> float:
             f"{unit} ({_UREG.Unit(pint_unit(unit)).dimensionality}); give a value in "
             f"{unit} or a compatible unit."
         ) from None
+
+
+# A number and a unit: pint reads "20 degC" as 20 * degC, a product it refuses for an
+# offset unit (is it a temperature or a difference?); as (20, "degC") it is 293.15 K.
+_NUMBER_UNIT = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(\S.*?)\s*")
+
+
+def _offset_quantity(text: str):
+    """pint's Quantity of ``text``, reading a number before an offset unit ("20 degC")."""
+    import pint
+
+    try:
+        return _UREG.Quantity(text)
+    except pint.OffsetUnitCalculusError:
+        m = _NUMBER_UNIT.fullmatch(text)
+        if m is None:
+            raise
+        return _UREG.Quantity(float(m.group(1)), m.group(2))
 
 
 def parse_quantity(name: str, text: str, where: str | None = None) -> float:

@@ -8,19 +8,25 @@ Arrhenius) that moves every relaxation time and the dashpot with temperature. It
 
 Stiffnesses here are those of the model's Winkler layer, per unit area and unit
 compression [N m-3]: a modulus E [Pa] over a tread depth h [m] gives K = E / h
-(:func:`layer_stiffness`).
+(:func:`layer_stiffness`). :meth:`Rubber.from_master_curve` fits a compound to a DMA master
+curve with the optional pyvisco library (the ``visco`` extra); everything else needs
+numpy only.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
+import io
 import math
 import numbers
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .errors import ParameterError
+import numpy as np
+
+from .errors import MissingDependencyError, ParameterError
 
 __all__ = ["Rubber", "WLF", "Arrhenius", "layer_stiffness", "check_prony", "shift_factor",
            "RUBBERS", "WS_KV", "GENERIC_TREAD"]
@@ -173,6 +179,30 @@ class Rubber:
         r = self if temperature is None else self.at(temperature)
         return {"K": r.K, "C": r.C, "prony": list(r.prony) or None}
 
+    def complex_stiffness(self, omega, temperature: float | None = None):
+        """K*(omega) = K' + i K'' [N m-3] of the element (MODEL.md "From a DMA master curve").
+
+        Parameters
+        ----------
+        omega : float or array_like
+            Angular frequency [rad s-1].
+        temperature : float, optional
+            [K]; default the reference state (C and tau_i as stored).
+
+        Returns
+        -------
+        complex or numpy.ndarray of complex
+            K + i omega C + sum_i K_i i omega tau_i / (1 + i omega tau_i); times a tread
+            depth h it is the complex modulus E* [Pa] of the layer.
+        """
+        r = self if temperature is None else self.at(temperature)
+        w = np.asarray(omega, dtype=np.float64)
+        out = r.K + 1j * w * r.C
+        for k, t in r.prony:
+            iwt = 1j * w * t
+            out = out + k * iwt / (1.0 + iwt)
+        return out
+
     def describe(self) -> dict:
         """Attributes for a result: the compound's name, description and every number."""
         out = {"rubber": self.name, "rubber_description": self.description,
@@ -246,6 +276,190 @@ class Rubber:
             arms = [(gi * k0, ti) for gi, ti in g]
         return cls(name or path.stem, description or f"Prony table {path.name}", float(K),
                    float(C), tuple(arms), shift, source=str(path))
+
+    @classmethod
+    def from_master_curve(cls, *, storage, loss, frequency=None, omega=None, T_ref,
+                          thickness, wlf=None, n_terms=None, min_weight=0.0,
+                          name="master_curve", description=""):
+        """A compound fitted to a DMA master curve with pyvisco (the ``visco`` extra).
+
+        MODEL.md "From a DMA master curve": pyvisco fits a Prony series E_inf + sum E_i
+        (i omega tau_i) / (1 + i omega tau_i) to the storage and loss moduli; a tread of
+        depth ``thickness`` h maps it to the element as K = E_inf / h, K_i = E_i / h, the
+        same tau_i, and C = 0.
+
+        Parameters
+        ----------
+        storage, loss : array_like
+            Storage modulus E' > 0 and loss modulus E'' >= 0 of the master curve [Pa]
+            (tensile moduli), one value per frequency.
+        frequency : array_like, optional
+            Frequencies of the master curve [Hz], at ``T_ref``. Give this or ``omega``.
+        omega : array_like, optional
+            Angular frequencies [rad s-1] instead of ``frequency``.
+        T_ref : float
+            Reference temperature of the master curve [K].
+        thickness : float
+            Tread depth h [m] (the layer the element stands for; e.g. 0.01).
+        wlf : (C1, C2) or WLF, optional
+            The master curve's WLF constants (C1 [1], C2 [K]) at ``T_ref``: the compound's
+            shift law. None: no shift law (temperature is not an input).
+        n_terms : int, optional
+            Number of Prony terms to start from; default one per decade of the data.
+        min_weight : float, optional
+            Drop the terms whose weight E_i / E_0 is below this (default 0: keep every
+            term of non-zero weight). Each arm costs kernel time and the slowest one sets
+            the warm-up (5 tau_i V / dx steps), so a negligible slow term is worth dropping;
+            the misfits in the description are those of the terms kept.
+        name, description : str, optional
+            The description defaults to one naming the fit and its largest misfits.
+
+        Returns
+        -------
+        Rubber
+
+        Raises
+        ------
+        MissingDependencyError
+            Without pyvisco: ``pip install "rrm_fast[visco]"``.
+        ParameterError
+            For an invalid curve or argument.
+        """
+        pv = _pyvisco()
+        f = _curve_frequency(frequency, omega)
+        e_stor = _curve_values("storage", storage, f.size, positive=True)
+        e_loss = _curve_values("loss", loss, f.size, positive=False)
+        T_ref = _positive("T_ref", T_ref, "K", "e.g. 293.15 for 20 degC")
+        h = _positive("thickness", thickness, "m", "the tread depth, e.g. 0.01")
+        shift = _master_wlf(wlf, T_ref)
+        if n_terms is not None and (isinstance(n_terms, bool)
+                                    or not isinstance(n_terms, numbers.Integral)
+                                    or not 1 <= n_terms <= 100):
+            raise ParameterError(f"n_terms = {n_terms!r}: give a whole number of Prony terms "
+                                 "from 1 to 100, or leave it out (one per decade).")
+        if (isinstance(min_weight, bool) or not isinstance(min_weight, numbers.Real)
+                or not 0.0 <= min_weight < 1.0):
+            raise ParameterError(f"min_weight = {min_weight!r}: give a fraction of E_0 "
+                                 "from 0 (keep every term) to below 1.")
+        order = np.argsort(f)
+        f, e_stor, e_loss = f[order], e_stor[order], e_loss[order]
+        if np.any(np.diff(f) <= 0.0) or f[-1] < 10.0 * f[0]:
+            raise ParameterError(
+                "frequency: the master curve needs distinct frequencies spanning at least "
+                f"a decade (it has {f.size} points over {f[0]:.3g}-{f[-1]:.3g} Hz).")
+        terms, e_0 = _pyvisco_fit(pv, f, e_stor, e_loss, T_ref, n_terms)
+        alpha = np.asarray(terms["alpha_i"], dtype=np.float64)
+        tau = np.asarray(terms["tau_i"], dtype=np.float64)
+        e_inf = e_0 * (1.0 - alpha.sum())
+        if not e_inf > 0.0:
+            raise ParameterError(
+                "the fitted Prony series has no equilibrium modulus (E_inf = 0): the "
+                "element needs K = E_inf / h > 0. Give a master curve that reaches the "
+                "rubbery plateau at its lowest frequencies.")
+        keep = (alpha > 0.0) & (alpha >= min_weight)
+        arms = tuple(sorted(((e_0 * a / h, t) for a, t in zip(alpha[keep], tau[keep])),
+                            key=lambda arm: arm[1]))
+        fitted = cls(name, "", K=e_inf / h, C=0.0, prony=arms, shift=shift)
+        e_fit = fitted.complex_stiffness(2.0 * np.pi * f) * h
+        miss_stor = float(np.max(np.abs(e_fit.real / e_stor - 1.0)))
+        has_loss = e_loss > 0.0
+        miss_loss = (float(np.max(np.abs(e_fit.imag[has_loss] / e_loss[has_loss] - 1.0)))
+                     if has_loss.any() else 0.0)
+        version = getattr(pv, "__version__", "?")
+        auto = (f"fitted with pyvisco {version} to a master curve of {f.size} points, "
+                f"{f[0]:.3g}-{f[-1]:.3g} Hz at T_ref = {T_ref:g} K, tread depth "
+                f"{h:g} m: {len(arms)} Maxwell arms; largest relative misfit of E' "
+                f"{miss_stor:.2%}, of E'' {miss_loss:.2%}")
+        return replace(fitted, description=description or auto,
+                       source=f"pyvisco {version} master-curve fit")
+
+
+def _pyvisco():
+    try:
+        import pyvisco
+        from pyvisco import master, prony  # noqa: F401  (the modules the fit uses)
+    except ImportError:
+        raise MissingDependencyError(
+            "fitting a master curve needs pyvisco, which is not installed: "
+            'pip install "rrm_fast[visco]" (or pip install pyvisco). A Prony table '
+            "(Rubber.from_table) needs no extra."
+        ) from None
+    return pyvisco
+
+
+def _curve_frequency(frequency, omega):
+    """The master curve's frequencies [Hz] from ``frequency`` or ``omega``."""
+    if (frequency is None) == (omega is None):
+        raise ParameterError("give the master curve's frequencies as frequency= [Hz] or "
+                             "omega= [rad s-1], one of the two.")
+    name, values = ("frequency", frequency) if omega is None else ("omega", omega)
+    f = _curve_values(name, values, None, positive=True)
+    return f if omega is None else f / (2.0 * np.pi)
+
+
+def _curve_values(name, values, size, *, positive):
+    """A 1-D array of finite floats (> 0 or >= 0) of ``size`` entries, or ParameterError."""
+    try:
+        arr = np.asarray(values, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {_excerpt(values)} is not a sequence of numbers.") from None
+    bound = "> 0" if positive else ">= 0"
+    if arr.ndim != 1 or arr.size < 4:
+        raise ParameterError(f"{name}: give a 1-D sequence of at least 4 values (it has "
+                             f"shape {arr.shape}).")
+    if size is not None and arr.size != size:
+        raise ParameterError(f"{name} has {arr.size} values for {size} frequencies: give one "
+                             "per frequency.")
+    bad = ~np.isfinite(arr) | ((arr <= 0.0) if positive else (arr < 0.0))
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise ParameterError(f"{name}[{i}] = {float(arr[i])!r}: every value must be finite and "
+                             f"{bound}.")
+    return arr
+
+
+def _positive(name, value, unit, hint):
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not math.isfinite(value) or value <= 0.0):
+        raise ParameterError(f"{name} = {value!r}: give a finite number > 0 [{unit}] ({hint}).")
+    return float(value)
+
+
+def _master_wlf(wlf, T_ref):
+    """The compound's WLF law from a master curve's (C1, C2) at T_ref, or None."""
+    if wlf is None:
+        return None
+    if isinstance(wlf, WLF):
+        if wlf.T_ref != T_ref:
+            raise ParameterError(f"wlf = {wlf!r} has T_ref = {wlf.T_ref!r} K, the master "
+                                 f"curve T_ref = {T_ref!r} K: they must be the same.")
+        c1, c2 = wlf.C1, wlf.C2
+    else:
+        try:
+            c1, c2 = (float(v) for v in wlf)
+        except (TypeError, ValueError):
+            raise ParameterError(f"wlf = {_excerpt(wlf)}: give the master curve's WLF "
+                                 "constants (C1 [1], C2 [K]), e.g. wlf=(8.86, 101.6).") from None
+    if not (math.isfinite(c1) and math.isfinite(c2) and c2 > 0.0):
+        raise ParameterError(f"wlf = {wlf!r}: C1 must be finite and C2 finite and > 0 [K].")
+    return WLF(c1, c2, T_ref)
+
+
+def _pyvisco_fit(pv, f, e_stor, e_loss, T_ref, n_terms):
+    """pyvisco's frequency-domain Prony fit: (terms with alpha_i, tau_i; E_0 [Pa])."""
+    import pandas as pd
+
+    df = pd.DataFrame({"f": f, "E_stor": e_stor, "E_loss": e_loss})
+    df["omega"] = 2.0 * np.pi * df["f"]
+    df["t"] = 1.0 / df["f"]
+    # what pyvisco.load.user_master attaches (its CSV reader is bypassed: the arrays
+    # are in hand, in Pa and Hz); RefT is pyvisco's label in degC, not used by the fit
+    df.RefT, df.domain, df.modul = T_ref - 273.15, "freq", "E"
+    with contextlib.redirect_stdout(io.StringIO()):  # it prints a convergence line
+        df = pv.master.smooth(df, 1)
+        discrete = pv.prony.discretize(df, "round", n_terms or 0)
+        fit = pv.prony.fit_freq(discrete, df, opt=True)
+    return fit["df_terms"], float(fit["E_0"])
 
 
 # The Kelvin-Voigt rubber of the WS-cone preset (MODEL.md "Reference values").

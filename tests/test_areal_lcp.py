@@ -28,13 +28,18 @@ def dense_enumeration(b, wf, k_e, gamma, target):
     (e sum p = W). The solution is the one set whose pressures are >= 0 and whose free
     elements do not penetrate. Returns (delta, w, p) shaped like b, and how many sets
     qualified.
+
+    Every row is written in metres, the pressure rows divided by k_e (M / k_e = I +
+    (gamma / k_e) L): with the rows of M as they are (k_e ~ 1e9 N m-3 beside the rows
+    w - delta = b of the contact set) the system's condition number was ~2e9, and
+    delta, a small difference of heights ~1e-4 m, came out wrong by up to 1e-5 relative
+    (NOTES.md, "Areal LCP against the dense enumeration").
     """
     n_rows, n_cols = b.shape
     n = n_rows * n_cols
-    M = np.kron(np.eye(n_cols), k_e * np.eye(n_rows) + gamma * path_laplacian(n_rows))
+    M = np.kron(np.eye(n_cols), np.eye(n_rows) + (gamma / k_e) * path_laplacian(n_rows))
     bf, wff = b.T.ravel(), wf.T.ravel()  # column after column, as M
     found = []
-    scale_p = k_e * target / n
     scale_w = np.abs(bf).max() + np.abs(wff).max() + target
     for size in range(1, n + 1):
         for S in itertools.combinations(range(n), size):
@@ -46,18 +51,18 @@ def dense_enumeration(b, wf, k_e, gamma, target):
                 if contact[i]:
                     A[i, i], A[i, n], rhs[i] = 1.0, -1.0, bf[i]
                 else:
-                    A[i, :n], rhs[i] = M[i], k_e * wff[i]
+                    A[i, :n], rhs[i] = M[i], wff[i]
             A[n, :n] = M[contact].sum(axis=0)
-            rhs[n] = k_e * target + k_e * wff[contact].sum()
+            rhs[n] = target + wff[contact].sum()
             try:
                 x = np.linalg.solve(A, rhs)
             except np.linalg.LinAlgError:
                 continue
             w, d = x[:n], x[n]
-            p = M @ w - k_e * wff
+            p = M @ w - wff  # pressure / k_e [m]
             gap = w - (d + bf)
-            if (p[contact] >= -1e-10 * scale_p).all() and (gap[~contact] >= -1e-10 * scale_w).all():
-                found.append((d, w, np.where(contact, p, 0.0)))
+            if (p[contact] >= -1e-10 * scale_w).all() and (gap[~contact] >= -1e-10 * scale_w).all():
+                found.append((d, w, np.where(contact, k_e * p, 0.0)))
     d, w, p = found[0]
     shape = (n_cols, n_rows)
     return d, w.reshape(shape).T, p.reshape(shape).T, len(found)
@@ -81,6 +86,18 @@ def make_problem(seed, n_rows, n_cols, ratio, load):
 
 # --- one step ----------------------------------------------------------------------------
 
+def test_the_seed_185_draw_now_agrees_to_rounding():
+    """seed 185, 4 rows x 3 columns, gamma / K_e = 1e-3: the unscaled enumeration was off
+    by 7e-6 in delta (an ill-conditioned solve); the step LCP satisfied every condition."""
+    b, wf, gamma, target = make_problem(185, 4, 3, 1e-3, 0.15)
+    d, w, p, _ = lcp_step(b, wf, k_e=K_E, gamma=gamma, target=target)
+    d_ref, w_ref, p_ref, n_found = dense_enumeration(b, wf, K_E, gamma, target)
+    assert n_found == 1
+    assert d == pytest.approx(d_ref, rel=1e-12)
+    np.testing.assert_allclose(w, w_ref, rtol=1e-12, atol=1e-18)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-11, atol=1e-12 * K_E * target / b.size)
+
+
 @settings(max_examples=30, deadline=None)
 @given(problem=problems)
 def test_step_lcp_matches_the_dense_enumeration(problem):
@@ -88,11 +105,9 @@ def test_step_lcp_matches_the_dense_enumeration(problem):
     d, w, p, _ = lcp_step(b, wf, k_e=K_E, gamma=gamma, target=target)
     d_ref, w_ref, p_ref, n_found = dense_enumeration(b, wf, K_E, gamma, target)
     assert n_found >= 1
-    # 1e-6, not 1e-9: hypothesis found draws (e.g. seed 185, 4 rows, 3 columns, ratio
-    # 1e-3) where the two differ by 1e-7 relative; not yet explained (NOTES.md, left to do)
-    assert d == pytest.approx(d_ref, rel=1e-6, abs=1e-9 * 1e-4)
-    np.testing.assert_allclose(w, w_ref, rtol=1e-6, atol=1e-13)
-    np.testing.assert_allclose(p, p_ref, rtol=1e-6, atol=1e-9 * K_E * target / b.size)
+    assert d == pytest.approx(d_ref, rel=1e-9, abs=1e-9 * 1e-4)
+    np.testing.assert_allclose(w, w_ref, rtol=1e-9, atol=1e-13)
+    np.testing.assert_allclose(p, p_ref, rtol=1e-9, atol=1e-9 * K_E * target / b.size)
     # and the bisection version of the numpy module agrees
     d2, w2, p2 = lcp_step_reference(b, wf, k_e=K_E, gamma=gamma, target=target)
     assert d2 == pytest.approx(d_ref, rel=1e-9, abs=1e-13)

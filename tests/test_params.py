@@ -28,8 +28,10 @@ def test_every_simulate_keyword_is_registered():
 
     keywords = set(inspect.signature(rrm_fast.simulate).parameters) - {"z", "dx", "timeseries"}
     # the structured rubber arguments (a Prony list, a shift law) are checked by
-    # rrm_fast.rubber; every scalar parameter is in the registry
-    assert keywords - set(RUBBER_KEYS) - {"rubber"} == set(PARAMETERS)
+    # rrm_fast.rubber; every scalar parameter (temperature too) is in the registry; audit
+    # and self_heating are options of a run (rrm_fast.heating checks the latter)
+    run_options = {"rubber", "audit", "self_heating"}
+    assert keywords - (set(RUBBER_KEYS) - {"temperature"}) - run_options == set(PARAMETERS)
 
 
 @pytest.mark.parametrize("name", list(PARAMETERS))

@@ -228,7 +228,7 @@ def test_rubber_validation(sine, ws):
                 arrhenius=(1e5, 300.0), **kw)
     with raises(ParameterError, r"wlf = \(1, 2\): give 3 finite numbers"):
         prepare(sine, DX, wlf=(1, 2), **kw)
-    with raises(ParameterError, "absolute temperature"):
+    with raises(ParameterError, r"temperature must be > 0 and finite \[K\], e.g. 293.15 or"):
         prepare(sine, DX, temperature=-3.0, wlf=(8.86, 101.6, 300.0), **kw)
     with raises(ParameterError, r"prony\[0\]"):
         prepare(sine, DX, prony=[(1e8, 0.0)], **kw)

@@ -31,8 +31,9 @@ from .measured import Correlation, align_measured, align_sem, correlate
 from .regression import (MPD_ONLY, MPD_RSK_SLOPE, Regression, regress, texture_regression,
                          variance_explained)
 from .results import (SIMULATE_PARAMETERS, cell_parameters, format_value, is_numeric,
-                      open_result, parameter_dims, profile_heights, scalar, select_cell,
-                      sem_variable, simulate_cell, snap_selection, status_counts)
+                      open_result, parameter_dims, profile_heights, rubber_parameters,
+                      scalar, select_cell, sem_variable, simulate_cell, snap_selection,
+                      status_counts)
 from .sensitivity import (MissingDependencyError, Sensitivity, local_sensitivity,
                           sobol_indices, sobol_points)
 from .surfaces import by_surface, surface_labels, surface_sem
@@ -40,7 +41,8 @@ from .surfaces import by_surface, surface_labels, surface_sem
 __all__ = [
     "MPD_ONLY", "MPD_RSK_SLOPE", "SIMULATE_PARAMETERS", "Regression", "Correlation",
     "Calibration", "Sensitivity", "MissingDependencyError", "open_result", "parameter_dims",
-    "select_cell", "snap_selection", "cell_parameters", "profile_heights", "simulate_cell", "regress",
+    "select_cell", "snap_selection", "cell_parameters", "rubber_parameters",
+    "profile_heights", "simulate_cell", "regress",
     "texture_regression", "variance_explained", "correlate", "misfit", "calibrate",
     "local_sensitivity", "sobol_points", "sobol_indices", "by_surface", "status_counts",
     # helpers the plots and the report share

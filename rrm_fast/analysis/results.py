@@ -19,8 +19,8 @@ import xarray as xr
 from ..errors import RRMError
 
 __all__ = ["SIMULATE_PARAMETERS", "open_result", "parameter_dims", "is_numeric",
-           "select_cell", "scalar", "format_value", "cell_parameters", "profile_heights",
-           "simulate_cell", "status_counts", "sem_variable"]
+           "select_cell", "scalar", "format_value", "cell_parameters", "rubber_parameters",
+           "profile_heights", "simulate_cell", "status_counts", "sem_variable"]
 
 # The keyword arguments of rrm_fast.simulate a result file carries as coordinates, as
 # they stood before rrm_fast.params declared them; used only when it does not.
@@ -251,6 +251,7 @@ def cell_parameters(ds, sel: dict | None = None, **overrides) -> dict:
             kwargs[name] = value
     mu = cell["mu_loc"].values
     kwargs["mu_loc"] = float(mu) if mu.ndim == 0 else [float(v) for v in mu]
+    kwargs.update(rubber_parameters(ds))
     kwargs.update(overrides)
     missing = [p for p in ("radius", "width", "load", "speed", "K", "C") if p not in kwargs]
     if missing:
@@ -259,8 +260,29 @@ def cell_parameters(ds, sel: dict | None = None, **overrides) -> dict:
     return kwargs
 
 
+def rubber_parameters(ds) -> dict:
+    """The rubber model of a sweep result as :func:`rrm_fast.simulate` keywords.
+
+    ``prony`` from the attributes ``rubber_prony_K`` and ``rubber_prony_tau`` (the arms at
+    the shift law's reference temperature), ``wlf`` or ``arrhenius`` from
+    ``rubber_wlf``/``rubber_arrhenius``; {} for a Kelvin-Voigt result.
+    """
+    attrs = ds.attrs
+    out = {}
+    if "rubber_prony_K" in attrs:
+        out["prony"] = [(float(k), float(t)) for k, t in zip(
+            np.atleast_1d(attrs["rubber_prony_K"]), np.atleast_1d(attrs["rubber_prony_tau"]))]
+    for law in ("wlf", "arrhenius"):
+        if f"rubber_{law}" in attrs:
+            out[law] = tuple(float(v) for v in np.atleast_1d(attrs[f"rubber_{law}"]))
+    return out
+
+
 def profile_heights(ds, profile) -> tuple[np.ndarray, float]:
-    """The cleaned heights z [m] (padding removed) and spacing dx [m] of one profile."""
+    """The cleaned heights z [m] (padding removed) and spacing dx [m] of one profile.
+
+    z is (M,) for a line and (rows, M) for an areal strip (rrm_fast.simulate takes both).
+    """
     names = [str(p) for p in ds["profile"].values]
     if str(profile) not in names:
         raise RRMError(f"profile {profile!r} is not in the result; profiles: "
@@ -270,7 +292,10 @@ def profile_heights(ds, profile) -> tuple[np.ndarray, float]:
                        "re-simulated.")
     one = ds.isel(profile=names.index(str(profile)))
     z = np.asarray(one["z"].values, dtype=np.float64)
-    z = z[np.isfinite(z)]
+    if z.ndim == 2:  # a result with areal profiles: z(row, sample), a line in row 0
+        areal = "dy" in one and np.isfinite(float(one["dy"]))
+        z = z[:int(one["n_rows"])] if areal else z[0]
+    z = z[:, np.isfinite(z).all(axis=0)] if z.ndim == 2 else z[np.isfinite(z)]
     return z, float(one["dx"])
 
 

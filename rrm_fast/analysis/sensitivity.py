@@ -12,15 +12,11 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from ..errors import RRMError
+from ..errors import MissingDependencyError, RRMError
 from .results import is_numeric, parameter_dims, select_cell
 
 __all__ = ["MissingDependencyError", "Sensitivity", "local_sensitivity", "sobol_points",
            "sobol_indices"]
-
-
-class MissingDependencyError(RRMError, ImportError):
-    """An optional dependency (SALib) is needed for this analysis and is not installed."""
 
 
 @dataclass(frozen=True, repr=False)

@@ -54,8 +54,8 @@ _FLAGS = {
     "max_segment_spikes": ("--max-segment-spikes", "plain"),
 }
 # Options a sweep config's profile entry does not have: a config message names them as
-# Python does.
-_NOT_CONFIG = {"spacing", "max_segment_dropout", "max_segment_spikes"}
+# Python does (an entry's ``spacing`` is the texture interval, as in Python).
+_NOT_CONFIG = {"max_segment_dropout", "max_segment_spikes"}
 _MM = 1e-3
 
 

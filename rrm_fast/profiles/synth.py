@@ -10,7 +10,6 @@ The same arguments give the same profile bit for bit.
 from __future__ import annotations
 
 import numpy as np
-from scipy import optimize
 
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles.profile import Profile
@@ -146,6 +145,8 @@ def skew_shape(u, target):
         s_edge *= 2.0
         if abs(s_edge) > 64:
             raise ProfileError(f"skewness {target!r} cannot be reached by this profile; use |skewness| <= 3.")
+    from scipy import optimize  # here: importing scipy.optimize takes most of a second
+
     s = optimize.brentq(excess, min(0.0, s_edge), max(0.0, s_edge), xtol=1e-14, rtol=1e-12)
     return shaped(s)
 

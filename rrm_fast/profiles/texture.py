@@ -31,7 +31,6 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 
 import numpy as np
-from scipy import signal
 
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles import naming
@@ -306,7 +305,8 @@ def _spacing_for(dx, spacing, label):
         fix = (f"{naming.use('spacing', fits[0])} (ISO allows 0.5 or 1.0 mm)" if fits
                else f"{naming.use('spacing', dx)} (coarser than ISO allows)")
         auto = naming.choose(f"{naming.use('spacing', None)} to choose it from the data",
-                             cli=f"leave out {naming.name('spacing')} to choose it from the data")
+                             cli=f"leave out {naming.name('spacing')} to choose it from the data",
+                             config="leave out spacing: to choose it from the data")
         raise ProfileError(
             f"{label}: the profile spacing dx = {dx / 1e-3:.4g} mm is coarser than the ISO interval "
             f"{naming.setting('spacing', value)}; {fix}, {auto}, or use a finer profile."
@@ -484,6 +484,8 @@ def iso_lowpass(z, spacing, cutoff_wavelength=LOWPASS_CUTOFF_WAVELENGTH):
     wn = 2.0 * spacing / cutoff_wavelength  # fraction of Nyquist
     if wn >= 1.0:
         return z.copy()  # the cut-off is beyond the sampled band
+    from scipy import signal  # here: importing scipy.signal takes about a second
+
     sos = signal.butter(2, wn, btype="low", output="sos")
     t = np.arange(n, dtype=np.float64) - (n - 1) / 2.0
     b = np.dot(t, z) / np.dot(t, t)

@@ -5,7 +5,8 @@
 >>> ds.crr.sel(K=3e8, mu_loc=1e-3).to_pandas()   # doctest: +SKIP
 
 Modules: :mod:`.config` (the schema), :mod:`.grid` (axes, cells, tasks, profiles),
-:mod:`.execute` (dask execution), :mod:`.store` (checkpoints, NetCDF, CSV); the command line
+:mod:`.execute` (dask execution), :mod:`.hpc` (batch systems through dask-jobqueue),
+:mod:`.store` (checkpoints, NetCDF, CSV); the command line
 is ``python -m rrm_fast.sweep CONFIG`` (see ``--help``). The sweep imports the physics,
 never the reverse. Faults of a run (a lost cluster, a disk that fills up, an output another
 run holds) are :class:`ClusterLostError`, :class:`StorageError` and

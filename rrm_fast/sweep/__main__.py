@@ -21,12 +21,26 @@ schedulers:
   synchronous        every task in this process, in order (debugging)
   tcp://HOST:PORT    an existing dask cluster (dask scheduler + dask worker processes with
                      rrm_fast installed); tasks carry the profile heights, no shared disk
+  slurm, pbs,        a batch system through dask-jobqueue: the scheduler runs here, the
+  sge, lsf           workers are jobs sized by execution.jobqueue (cores, memory, processes,
+                     walltime, queue, account, ...), --workers N dask worker processes
+                     (default one job); --dry-run prints the job script; the jobs are
+                     cancelled when the run ends
 
 checkpoints:
   finished tasks are saved in OUTPUT.parts/ as they arrive; rerunning the same command
   after a crash, Ctrl-C or kill computes only the missing cells. A checkpoint of another
-  config, other profiles or another rrm_fast version is refused unless --fresh. One run
-  at a time writes an output (an advisory lock next to it; a dead run's is taken over).
+  config, other profiles or another rrm_fast version is refused unless --fresh, naming
+  the sections that changed (e.g. "rubber, sweep changed"). An existing output written
+  by another config is refused unless --overwrite (or --fresh); the same config rerun
+  replaces its own output. One run at a time writes an output (an advisory lock next to
+  it; a dead run's is taken over).
+
+areal profiles:
+  profiles: entries with surface: (x3p, sdf, .npy, NetCDF, ...), lines: (a glob of
+  parallel line files, dy apart) or generate: (a synthetic surface) roll the areal model
+  over rows: tread rows of the strip y_range:; G (rubber.G or sweep.G) couples the rows
+  and needs areal profiles only. crr_row and load_row then have a row dim.
 
 exit status: 0 all cells ran; 1 written, some cells failed; 2 bad input; 130 interrupted.
   3 the dask cluster was lost; 4 the output cannot be written (disk full, read-only);
@@ -55,21 +69,28 @@ def build_parser() -> argparse.ArgumentParser:
                         help="NetCDF file to write (overrides 'output:' of the config; "
                              "relative to the current directory)")
     parser.add_argument("--scheduler", metavar="WHERE",
-                        help="'local' (default), 'synchronous' or tcp://HOST:PORT of a "
-                             "running dask scheduler (overrides execution.scheduler)")
+                        help="'local' (default), 'synchronous', tcp://HOST:PORT of a "
+                             "running dask scheduler, or slurm, pbs, sge, lsf (jobs of "
+                             "execution.jobqueue); overrides execution.scheduler")
     parser.add_argument("--workers", "-w", type=int, metavar="N",
-                        help="worker processes of the local cluster (default: one per core)")
+                        help="worker processes of the local cluster (default: one per "
+                             "core), or dask worker processes to start as batch jobs "
+                             "(default: one job)")
     parser.add_argument("--connect-timeout", type=float, metavar="SECONDS",
                         help="how long to wait for a tcp:// scheduler (default 10)")
     parser.add_argument("--fresh", action="store_true",
                         help="discard any checkpoint of this output and start over")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing output written by another config "
+                             "(refused otherwise)")
     parser.add_argument("--max-cells", type=int, metavar="N",
                         help="accept a grid of up to N cells (kernel calls; default "
                              "execution.max_cells, 1000000): a larger grid is refused before "
                              "anything runs")
     parser.add_argument("--dry-run", action="store_true",
                         help="validate everything, print the grid size, task count, "
-                             "element-steps and estimated run time; compute nothing")
+                             "element-steps and estimated run time (and a batch system's job "
+                             "script); compute nothing")
     parser.add_argument("--csv", metavar="PATH",
                         help="also write the result as CSV, one row per cell and mu_loc")
     parser.add_argument("--no-profiles", action="store_true",
@@ -106,6 +127,7 @@ def main(argv=None) -> int:
 
     from . import store
     from .execute import ClusterLostError, KeyboardInterruptWithState, execute, plan
+    from .hpc import JOBQUEUE, describe_jobs
 
     def err(msg):
         print(msg, file=sys.stderr, flush=True)
@@ -122,12 +144,17 @@ def main(argv=None) -> int:
                                "positive number of seconds.")
             p.config.execution.connect_timeout = args.connect_timeout
         if args.dry_run:
+            if p.scheduler.startswith("tcp://"):  # the estimate is for its workers
+                p.use_scheduler_workers(_workers_at(p))
             print(p.describe())
             if p.scheduler.startswith("tcp://"):
-                print(f"scheduler: {p.scheduler} answers with {_workers_at(p)} worker(s)")
+                print(f"scheduler: {p.scheduler} answers with {p.reported_workers} "
+                      "worker(s)")
+            if p.scheduler in JOBQUEUE:  # the job script, nothing submitted
+                print(describe_jobs(p))
             print("dry run: nothing computed.")
             return 0
-        outcome = execute(p, fresh=args.fresh, quiet=args.quiet)
+        outcome = execute(p, fresh=args.fresh, overwrite=args.overwrite, quiet=args.quiet)
         if args.csv:
             store.to_csv(outcome.dataset, args.csv)
     except KeyboardInterruptWithState as exc:

@@ -50,6 +50,7 @@ MAX_VALUE_CHARS = 200  # a number with units is a short string
 MIN_PROFILE_DX = 1e-7  # [m] resampling or surrogate spacing (0.1 um)
 MAX_WORKERS = 1024  # worker processes of a local cluster
 MAX_PROBLEMS = 10  # validation problems quoted in one message
+MAX_ROWS = 1024  # tread rows of an areal profile (profiles[].rows)
 
 
 # The config's sections and bounds come from the model's registry (rrm_fast.params).
@@ -121,23 +122,198 @@ class _Section(_Strict):
     @field_validator("*", mode="before")
     @classmethod
     def _convert(cls, value, info: ValidationInfo):
+        if info.field_name not in PARAMETERS:  # rubber's preset, prony, shift law
+            return value
         section = cls.__name__[: -len("Section")].lower()
         if value is None and PARAMETERS[info.field_name].default is REQUIRED:
             return None  # reported by SweepConfig._check_complete unless swept
         return to_si(info.field_name, value, f"{section}.{info.field_name}")
 
 
-def _section(name: str):
+def _section(name: str, base=_Section):
     fields = {k: (Any, Field(default=None if p.default is REQUIRED else p.default))
               for k, p in PARAMETERS.items() if p.section == name}
     from pydantic import create_model
 
-    return create_model(name.capitalize() + "Section", __base__=_Section, **fields)
+    return create_model(name.capitalize() + "Section", __base__=base, **fields)
 
+
+# --- the rubber model: preset, Prony arms and shift law (MODEL.md "Generalised tread
+# rubber"); the parameters K, C and temperature come from the registry as elsewhere.
+
+MAX_PRONY_TERMS = 100  # Maxwell arms of one rubber (a fitted master curve has 10-30)
+MAX_PRONY_FILE_BYTES = 2**20  # a Prony table is a few lines
+
+
+def _law_value(value, law: str, name: str) -> float:
+    """One constant of a shift law, in SI: C1 [1], C2 [K] > 0, E_a [J mol-1], T_ref [K]."""
+    where = f"rubber.{law}.{name}"
+    if name == "T_ref":  # an absolute temperature: "0 degC" works too
+        return to_si("temperature", value, where)
+    unit = {"C1": "1", "C2": "K", "E_a": "J mol-1"}[name]
+    if isinstance(value, str):
+        _short(value, where)
+        value = quantity(value, unit, where, name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where} = {excerpt(value)} is not a number [{unit}].")
+    value = float(value)
+    if not math.isfinite(value) or (name == "C2" and value <= 0.0):
+        raise ValueError(f"{where} = {excerpt(value)}: give a finite number"
+                         + (" > 0" if name == "C2" else "") + f" [{unit}].")
+    return value
+
+
+def _law_fields(value, law: str, names: tuple):
+    """A shift law given as a list ([C1, C2, T_ref]) as the mapping it stands for."""
+    if isinstance(value, (list, tuple)):
+        if len(value) != len(names):
+            raise ValueError(f"rubber.{law} = {excerpt(value)}: give {{{', '.join(names)}}} "
+                             f"(or a list of {len(names)} values in that order).")
+        return dict(zip(names, value))
+    return value
+
+
+class WLFLaw(_Strict):
+    """``rubber.wlf``: log10 a_T = -C1 (T - T_ref) / (C2 + T - T_ref)."""
+
+    C1: Any
+    C2: Any
+    T_ref: Any
+
+    @field_validator("C1", "C2", "T_ref", mode="before")
+    @classmethod
+    def _value(cls, value, info: ValidationInfo):
+        return _law_value(value, "wlf", info.field_name)
+
+
+class ArrheniusLaw(_Strict):
+    """``rubber.arrhenius``: ln a_T = (E_a / R) (1/T - 1/T_ref)."""
+
+    E_a: Any
+    T_ref: Any
+
+    @field_validator("E_a", "T_ref", mode="before")
+    @classmethod
+    def _value(cls, value, info: ValidationInfo):
+        return _law_value(value, "arrhenius", info.field_name)
+
+
+def _arm_value(value, unit: str, where: str) -> float:
+    if isinstance(value, str):
+        _short(value, where)
+        value = quantity(value, unit, where, "K_i" if unit != "s" else "tau_i")
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where} = {excerpt(value)} is not a number [{unit}].")
+    return float(value)
+
+
+class _RubberSection(_Section):
+    """``rubber:``: K, C, temperature (registry parameters) and the rubber model.
+
+    ``preset`` names a compound of :data:`rrm_fast.RUBBERS` that fills K, C, the arms and
+    the shift law where the section does not give them; ``prony`` (inline [K_i, tau_i]
+    pairs) or ``prony_file`` (a Prony table, :meth:`rrm_fast.Rubber.from_table`) give the
+    Maxwell arms; ``wlf`` or ``arrhenius`` the shift law that ``temperature`` needs.
+    """
+
+    preset: str | None = None
+    prony: list | None = None
+    prony_file: str | None = None
+    wlf: WLFLaw | None = None
+    arrhenius: ArrheniusLaw | None = None
+
+    @field_validator("preset", mode="before")
+    @classmethod
+    def _preset(cls, value):
+        from rrm_fast.rubber import RUBBERS
+
+        if value is not None and (not isinstance(value, str) or value not in RUBBERS):
+            raise ValueError(f"rubber.preset: {_unknown(value, RUBBERS, 'rubber preset')}")
+        return value
+
+    @field_validator("prony", mode="before")
+    @classmethod
+    def _prony(cls, value):
+        from rrm_fast.rubber import check_prony
+
+        if value is None:
+            return None
+        example = "e.g. [[1.0e8, 1.0e-3], [5.0e7, 1.0e-2]] (K_i [N m-3], tau_i [s])"
+        if not isinstance(value, (list, tuple)):
+            raise ValueError(f"rubber.prony = {excerpt(value)}: give a list of [K_i, tau_i] "
+                             f"pairs, {example}.")
+        if len(value) > MAX_PRONY_TERMS:
+            raise ValueError(f"rubber.prony has {len(value)} arms, more than "
+                             f"{MAX_PRONY_TERMS}: a fitted master curve needs 10-30.")
+        arms = []
+        for i, row in enumerate(value):
+            where = f"rubber.prony[{i}]"
+            if not isinstance(row, (list, tuple)) or len(row) != 2:
+                raise ValueError(f"{where} = {excerpt(row)} is not a pair [K_i, tau_i]: "
+                                 f"give the arms as {example}.")
+            arms.append((_arm_value(row[0], PARAMETERS["K"].unit, f"{where}[0]"),
+                         _arm_value(row[1], "s", f"{where}[1]")))
+        return [list(arm) for arm in check_prony(arms, "rubber.prony")]
+
+    @field_validator("prony_file", mode="before")
+    @classmethod
+    def _prony_file(cls, value):
+        if value is not None and (not isinstance(value, str) or not value.strip()):
+            raise ValueError(f"rubber.prony_file = {excerpt(value)}: give the path of a Prony "
+                             "table (CSV), relative to the config file.")
+        return value
+
+    @field_validator("wlf", mode="before")
+    @classmethod
+    def _wlf(cls, value):
+        return _law_fields(value, "wlf", ("C1", "C2", "T_ref"))
+
+    @field_validator("arrhenius", mode="before")
+    @classmethod
+    def _arrhenius(cls, value):
+        return _law_fields(value, "arrhenius", ("E_a", "T_ref"))
+
+    @model_validator(mode="after")
+    def _model(self):
+        from rrm_fast.rubber import RUBBERS
+
+        if self.prony is not None and self.prony_file is not None:
+            raise ValueError("rubber: give the Maxwell arms once, as prony: (a list) or "
+                             "prony_file: (a table), not both.")
+        if self.wlf is not None and self.arrhenius is not None:
+            raise ValueError("rubber: give one shift law, wlf: {C1, C2, T_ref} or "
+                             "arrhenius: {E_a, T_ref}, not both.")
+        if self.preset is not None:  # the preset fills what the section leaves out
+            preset = RUBBERS[self.preset]
+            if self.K is None:
+                self.K = preset.K
+            if self.C is None:
+                self.C = preset.C
+        return self
+
+    def shift_law(self):
+        """The shift law (rrm_fast.WLF or Arrhenius): the section's, else the preset's."""
+        from rrm_fast.rubber import RUBBERS, WLF, Arrhenius
+
+        if self.wlf is not None:
+            return WLF(self.wlf.C1, self.wlf.C2, self.wlf.T_ref)
+        if self.arrhenius is not None:
+            return Arrhenius(self.arrhenius.E_a, self.arrhenius.T_ref)
+        return RUBBERS[self.preset].shift if self.preset is not None else None
+
+    @property
+    def has_model(self) -> bool:
+        """Whether the section gives more than the Kelvin-Voigt pair (K, C) (``prony: []``
+        does not)."""
+        return bool(self.prony) or any(getattr(self, k) is not None for k in
+                                       RUBBER_MODEL_KEYS if k != "prony")
+
+
+RUBBER_MODEL_KEYS = ("preset", "prony", "prony_file", "wlf", "arrhenius")
 
 ModelSection = _section("model")
 TireSection = _section("tire")
-RubberSection = _section("rubber")
+RubberSection = _section("rubber", _RubberSection)
 TreadSection = _section("tread")
 
 # Keys of a profile entry that are passed to rrm_fast.profiles.load_profile: the reader's
@@ -146,12 +322,39 @@ CLEANING_OPTIONS = tuple(k for k in CleaningOptions.fields() if k != "dx")
 CLEANING_KEYS = READER_OPTIONS + CLEANING_OPTIONS
 
 
-class _ProfileEntry(_Strict):
-    """One entry of ``profiles:``: a surrogate, a file, or a set of files (a glob).
+# The sources of a profile entry: 1-D lines, and areal surfaces (rrm_fast.profiles.areal).
+LINE_SOURCES = ("surrogate", "file", "files")
+AREAL_SOURCES = ("surface", "lines", "generate")
+# Keys of areal entries only: the strip under the tire, and the grid of a surface or stack.
+STRIP_KEYS = ("rows", "y_range")
+# The generators of ``generate: {kind: ...}`` (functions of rrm_fast.profiles.areal).
+GENERATORS = {"surrogate": "surrogate_areal", "synthetic": "synthetic_areal",
+              "tined": "tined_surface", "chip_seal": "chip_seal_surface"}
+_GENERATED_LENGTHS = ("length", "breadth", "dx", "dy", "mpd", "depth", "groove_width",
+                      "spacing", "roughness", "chip_size")
 
-    A surrogate takes ``length``, ``dx`` [m] and ``seed``; a file or a set takes ``dx``
-    (resampling spacing [m]) and the cleaning options of ``load_profile``
-    (:class:`rrm_fast.profiles.CleaningOptions` checks them).
+
+def _metres(value, where):
+    """A length [m] from a number or a string with units (``"1 mm"``)."""
+    if isinstance(value, str):
+        _short(value, where)
+        try:
+            return float(value)
+        except ValueError:
+            return quantity(value, "m", where, where.rsplit(".", 1)[-1])
+    return value
+
+
+class _ProfileEntry(_Strict):
+    """One entry of ``profiles:``: a 1-D line or an areal surface.
+
+    Lines: a surrogate (``length``, ``dx`` [m], ``seed``), a file or a set of files (a
+    glob), with ``dx`` (resampling spacing [m]) and the cleaning options of
+    ``load_profile`` (:class:`rrm_fast.profiles.CleaningOptions` checks them). Areal
+    surfaces (rrm_fast.profiles.areal): a ``surface`` file (``load_areal``), a stack of
+    parallel ``lines`` (``stack_lines``, ``dy`` apart) or a ``generate``d surface, cut to
+    the strip under the tire by ``y_range`` and resampled to ``rows`` tread rows. Every
+    entry may set ``spacing``, the ISO 13473-1 interval of its texture measures [m].
     """
 
     name: str | None = None
@@ -159,32 +362,67 @@ class _ProfileEntry(_Strict):
     surrogate: str | None = None
     file: str | None = None
     files: str | None = None
+    surface: str | None = None
+    lines: str | None = None
+    generate: dict | None = None
     length: float | None = Field(default=None, gt=0)
     dx: float | None = Field(default=None, gt=0)
+    dy: float | None = Field(default=None, gt=0)
     seed: int | None = None
+    travel: Literal["x", "y"] | None = None
+    rows: int | None = Field(default=None, ge=1, le=MAX_ROWS)
+    y_range: tuple[float, float] | None = None
+    spacing: float | None = Field(default=None, gt=0)
 
-    @field_validator("length", "dx", mode="before")
+    @field_validator("length", "dx", "dy", "spacing", mode="before")
     @classmethod
     def _length(cls, value, info: ValidationInfo):
-        if isinstance(value, str):
-            _short(value, info.field_name)
-            try:
-                return float(value)
-            except ValueError:
-                return quantity(value, "m", info.field_name, info.field_name)
+        return _metres(value, info.field_name)
+
+    @field_validator("y_range", mode="before")
+    @classmethod
+    def _y_range(cls, value):
+        if value is None:
+            return None
+        if not isinstance(value, (list, tuple)) or len(value) != 2:
+            raise ValueError(f"y_range = {excerpt(value)}: give [y0, y1], the strip across "
+                             "the surface under the tire [m], e.g. [0.0, 0.06].")
+        y0, y1 = (_metres(v, "y_range") for v in value)
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                   and math.isfinite(v) for v in (y0, y1)) or not y1 > y0:
+            raise ValueError(f"y_range = {excerpt(value)}: give two finite positions [m] "
+                             "with y0 < y1.")
+        return float(y0), float(y1)
+
+    @field_validator("spacing")
+    @classmethod
+    def _spacing(cls, value):
+        if value is not None and not math.isfinite(value):
+            raise ValueError(f"spacing = {value!r}: give a finite interval [m] (ISO 13473-1: "
+                             "0.0005 or 0.001, or \"0.5 mm\"), or leave it out to choose it "
+                             "from the data.")
         return value
 
     @model_validator(mode="after")
     def _kind(self):
-        kinds = [k for k in ("surrogate", "file", "files") if getattr(self, k) is not None]
+        kinds = [k for k in LINE_SOURCES + AREAL_SOURCES if getattr(self, k) is not None]
         if len(kinds) != 1:
             raise ValueError(
                 "a profile entry needs exactly one of 'surrogate' (a name such as E1), "
-                "'file' (a path) or 'files' (a glob, with 'set')"
+                "'file' (a path), 'files' (a glob, with 'set'), or for an areal surface "
+                "'surface' (a path), 'lines' (a glob of parallel lines) or 'generate' (a "
+                "generated surface)"
                 + (f"; it has {', '.join(kinds)}." if kinds else ".")
             )
         kind = kinds[0]
         self._bounded(kind)
+        if kind in AREAL_SOURCES:
+            return self._areal(kind)
+        extra = [k for k in STRIP_KEYS + ("dy", "travel") if getattr(self, k) is not None]
+        if extra:
+            raise ValueError(f"{', '.join(extra)} {'applies' if len(extra) == 1 else 'apply'} "
+                             "to areal profiles (surface, lines, generate), not to a 1-D "
+                             f"{kind}; drop {'it' if len(extra) == 1 else 'them'}.")
         if kind == "files" and self.set is None:
             raise ValueError("a profile set with 'files' needs a 'set' name "
                              "(the coordinate profile_set).")
@@ -204,13 +442,92 @@ class _ProfileEntry(_Strict):
             self.options()  # a ProfileError (a ValueError) names the option and the fix
         return self
 
+    def _areal(self, kind):
+        """The checks of an areal entry (``kind``: surface, lines or generate)."""
+        if self.length is not None or self.seed is not None:
+            raise ValueError(f"'length' and 'seed' apply to 1-D surrogates; a {kind} entry "
+                             + ("gives them inside 'generate'." if kind == "generate" else
+                                "takes its extent from the data (x_range shortens it)."))
+        if kind == "lines":
+            if self.dy is None:
+                raise ValueError("a 'lines' entry needs 'dy', the distance between "
+                                 "neighbouring lines across the travel direction [m].")
+            if self.name is None:
+                raise ValueError("a 'lines' entry needs a 'name' (the stack is one profile).")
+        if kind != "surface" and self.travel is not None:
+            raise ValueError("'travel' (the file axis of travel) applies to a 'surface' file.")
+        if kind == "surface":
+            extra = [k for k in READER_OPTIONS if k not in ("fmt", "units")
+                     and getattr(self, k) is not None]
+            if extra:
+                raise ValueError(f"{', '.join(extra)} {'applies' if len(extra) == 1 else 'apply'}"
+                                 " to 1-D profile files; a surface takes 'units' (of a .npy "
+                                 "grid) and 'fmt' (npy, netcdf or surfacetopography).")
+            if self.fmt is not None and self.fmt not in ("npy", "netcdf", "surfacetopography"):
+                raise ValueError(f"fmt = {excerpt(self.fmt)}: a surface is read as npy, netcdf "
+                                 "or surfacetopography (default: from the file suffix).")
+        if kind == "generate":
+            extra = [k for k in CLEANING_KEYS + ("dx", "dy") if getattr(self, k) is not None]
+            if extra:
+                raise ValueError(f"{', '.join(extra)} {'applies' if len(extra) == 1 else 'apply'}"
+                                 " to measured surfaces; a generated one takes its grid (dx, "
+                                 "dy) inside 'generate'.")
+            func, spec = self.generator()
+            self.generate = {"kind": self.generate["kind"], **spec}  # lengths in SI
+        else:
+            self.options()
+        return self
+
+    def generator(self):
+        """``(function, keyword arguments)`` of a ``generate`` entry, both checked."""
+        import inspect
+
+        from rrm_fast.profiles import areal
+
+        spec = dict(self.generate)
+        kind = spec.pop("kind", None)
+        if kind not in GENERATORS:
+            raise ValueError(f"generate.kind = {excerpt(kind)}: "
+                             + (_unknown(kind, GENERATORS, "kind") if kind is not None else
+                                f"give one of {', '.join(GENERATORS)}."))
+        func = getattr(areal, GENERATORS[kind])
+        params = inspect.signature(func).parameters
+        for key in spec:
+            if key not in params:
+                raise ValueError(f"generate.{key}: {_unknown(key, params)[:-1]} (the "
+                                 f"keywords of rrm_fast.profiles.{func.__name__}).")
+        missing = [k for k, p in params.items() if p.default is inspect.Parameter.empty
+                   and k not in spec]
+        if missing:
+            raise ValueError(f"generate: a {kind} surface needs {', '.join(missing)} "
+                             f"(rrm_fast.profiles.{func.__name__}).")
+        for key in _GENERATED_LENGTHS:
+            if key in spec:
+                spec[key] = _metres(spec[key], f"generate.{key}")
+                if isinstance(spec[key], bool) or not isinstance(spec[key], (int, float)):
+                    raise ValueError(f"generate.{key} = {excerpt(spec[key])} is not a length "
+                                     "[m].")
+        grid = {k: spec.get(k, params[k].default) for k in ("length", "breadth", "dx", "dy")}
+        try:
+            n = (grid["length"] / grid["dx"]) * max(grid["breadth"] / grid["dy"], 1.0)
+        except (TypeError, ZeroDivisionError):
+            n = math.nan
+        if not n <= MAX_PROFILE_SAMPLES:  # also NaN and inf
+            raise ValueError(
+                f"generate: {excerpt(grid)} makes {n:.3g} heights, more than the limit of "
+                f"{MAX_PROFILE_SAMPLES}: shorten the surface or coarsen dx and dy.")
+        return func, spec
+
     def _bounded(self, kind):
         """A spacing and (surrogates) a length that give a profile of bounded size."""
-        if self.dx is not None and not (math.isfinite(self.dx) and self.dx >= MIN_PROFILE_DX):
-            raise ValueError(
-                f"dx = {self.dx!r} m is not allowed: a profile spacing must be finite and >= "
-                f"{MIN_PROFILE_DX:g} m (0.1 um; road profiles are sampled at 10 um and up)."
-            )
+        for label in ("dx", "dy"):
+            value = getattr(self, label)
+            if value is not None and not (math.isfinite(value) and value >= MIN_PROFILE_DX):
+                raise ValueError(
+                    f"{label} = {value!r} m is not allowed: a profile spacing must be finite "
+                    f"and >= {MIN_PROFILE_DX:g} m (0.1 um; road profiles are sampled at 10 um "
+                    "and up)."
+                )
         if kind != "surrogate":
             return
         defaults = _surrogate_defaults()
@@ -224,7 +541,12 @@ class _ProfileEntry(_Strict):
 
     @property
     def kind(self) -> str:
-        return "surrogate" if self.surrogate else ("file" if self.file else "files")
+        return next(k for k in LINE_SOURCES + AREAL_SOURCES if getattr(self, k) is not None)
+
+    @property
+    def areal(self) -> bool:
+        """Whether the entry is an areal surface (its profile has rows across the tread)."""
+        return self.kind in AREAL_SOURCES
 
     def cleaning(self) -> dict:
         """The load_profile keyword arguments this entry sets."""
@@ -281,14 +603,34 @@ class Execution(_Strict):
     # a local run whose estimated compute is below this [s] runs in threads of this process
     # (the kernels release the GIL): no cluster to start; 0 always starts the cluster
     in_process_seconds: float = Field(default=10.0, ge=0, allow_inf_nan=False)
+    # slurm | pbs | sge | lsf (rrm_fast.sweep.hpc): the dask-jobqueue cluster's keyword
+    # arguments, and how long to wait for the first worker (the jobs may queue) [s]
+    jobqueue: dict[str, Any] = Field(default_factory=dict)
+    start_timeout: float = Field(default=600.0, gt=0, allow_inf_nan=False)
 
     @field_validator("scheduler")
     @classmethod
     def _scheduler(cls, value):
-        if value in ("local", "synchronous") or ("://" in value and len(value) < 256):
+        from .hpc import JOBQUEUE
+
+        if value in ("local", "synchronous", *JOBQUEUE) or ("://" in value
+                                                            and len(value) < 256):
             return value
-        raise ValueError(f"scheduler = {excerpt(value)} is not 'local', 'synchronous' or an "
-                         "address like 'tcp://HOST:PORT'.")
+        raise ValueError(f"scheduler = {excerpt(value)} is not 'local', 'synchronous', "
+                         f"{', '.join(map(repr, JOBQUEUE))} or an address like "
+                         "'tcp://HOST:PORT'.")
+
+    @field_validator("jobqueue", mode="before")
+    @classmethod
+    def _jobqueue_none(cls, value):
+        return {} if value is None else value
+
+    @model_validator(mode="after")
+    def _jobqueue_keys(self):
+        from .hpc import check_options
+
+        check_options(self.scheduler, self.jobqueue)  # ValueError naming the key
+        return self
 
 
 class SweepConfig(_Strict):
@@ -296,6 +638,7 @@ class SweepConfig(_Strict):
 
     output: str = "grid.nc"
     store_profiles: bool = True
+    preset: str | None = None  # a name of rrm_fast.PRESETS: fills tire/rubber/model keys
     model: ModelSection = Field(default_factory=ModelSection)
     tire: TireSection = Field(default_factory=TireSection)
     rubber: RubberSection = Field(default_factory=RubberSection)
@@ -310,11 +653,39 @@ class SweepConfig(_Strict):
     _axes: dict = PrivateAttr(default_factory=dict)
     _points: dict | None = PrivateAttr(default=None)
     _max_cells: int = PrivateAttr(default=DEFAULT_MAX_CELLS)
+    _arms: tuple | None = PrivateAttr(default=None)
 
     @field_validator("sweep", mode="before")
     @classmethod
     def _sweep_none(cls, value):
         return {} if value is None else value
+
+    @model_validator(mode="before")
+    @classmethod
+    def _preset(cls, data):
+        """Fill the keys a ``preset:`` holds and the config does not give (explicit wins)."""
+        if not isinstance(data, dict) or data.get("preset") is None:
+            return data
+        from rrm_fast.params import PRESETS
+
+        name = data["preset"]
+        if not isinstance(name, str) or name not in PRESETS:
+            raise ValueError(f"preset: {_unknown(name, PRESETS, 'preset')}")
+        data = dict(data)
+        varied = set(data.get("sweep") or {}) if isinstance(data.get("sweep"), dict) else set()
+        points = data.get("points")
+        if isinstance(points, list) and points and isinstance(points[0], dict):
+            varied |= set(points[0])
+        for key, value in PRESETS[name].kwargs().items():
+            section = PARAMETERS[key].section
+            given = data.get(section)
+            if value is None or key in varied or not isinstance(given, (dict, type(None))):
+                continue  # a section that is not a mapping is reported by its validation
+            if section == "rubber" and (given or {}).get("preset") is not None:
+                continue  # a rubber compound (rubber.preset) gives K and C itself
+            if key not in (given or {}):
+                data[section] = {**(given or {}), key: value}
+        return data
 
     @model_validator(mode="after")
     def _axes_and_points(self, info: ValidationInfo):
@@ -330,10 +701,32 @@ class SweepConfig(_Strict):
         if self.points is not None and not isinstance(self.points, str):
             self._points = _point_columns(self.points, "points", set(axes))
             self._check_complete()
+            self._check_shear()
         elif self.points is None:
             self._check_complete()
+            self._check_shear()
         self.check_size()
         return self
+
+    def _check_shear(self):
+        """G > 0 couples the rows of an areal surface: refused over 1-D profiles."""
+        lines = [f"profiles[{i}]" for i, e in enumerate(self.profiles) if not e.areal]
+        if not lines:
+            return
+        table = self._points or {}
+        sources = [(f"sweep.G has {v!r}", v) for v in self._axes.get("G", ())]
+        sources += [(f"points has G = {v!r}", v) for v in table.get("G", ())]
+        if "G" not in self._axes and "G" not in table:
+            sources.append((f"rubber.G = {self.rubber.G!r}", self.rubber.G))
+        coupled = [text for text, v in sources if v]
+        if coupled:
+            raise ValueError(
+                f"{coupled[0]} N m-1, a shear layer coupling the rows of an areal surface, "
+                f"but {', '.join(lines[:5])}{' ...' if len(lines) > 5 else ''} "
+                f"{'is a 1-D line' if len(lines) == 1 else 'are 1-D lines'} (surrogate, file, "
+                "files): keep G = 0 for lines, or sweep G over areal profiles only (surface, "
+                "lines or generate entries) in a config of their own."
+            )
 
     def check_size(self, n_profiles: int = 1) -> int:
         """The number of cells over ``n_profiles``; ValueError beyond the cell limit.
@@ -370,6 +763,36 @@ class SweepConfig(_Strict):
                     f"{p.section}.{name} is missing: give it a value in {p.section}: "
                     f"({name}: ... [{p.unit}]) or vary it under sweep:."
                 )
+        self._check_temperature()
+
+    def _check_temperature(self):
+        """A temperature needs a shift law, and every value one where the law holds."""
+        from rrm_fast.errors import ParameterError
+        from rrm_fast.rubber import shift_factor
+
+        values = {}  # value -> where it is first given
+        if "temperature" in self._axes:
+            for i, v in enumerate(self._axes["temperature"]):
+                values.setdefault(v, f"sweep.temperature[{i}]")
+        elif self._points and "temperature" in self._points:
+            for i, v in enumerate(self._points["temperature"]):
+                values.setdefault(v, f"points[{i}].temperature")
+        elif self.rubber.temperature is not None:
+            values[self.rubber.temperature] = "rubber.temperature"
+        if not values:
+            return
+        law = self.rubber.shift_law()
+        if law is None:
+            raise ValueError(
+                f"{next(iter(values.values()))}: a temperature needs a shift law (it moves C "
+                "and every tau_i by a_T): give rubber.wlf: {C1, C2, T_ref} or "
+                "rubber.arrhenius: {E_a, T_ref}, or a rubber.preset that has one "
+                "(generic_tread); or leave temperature out.")
+        for value, where in values.items():
+            try:
+                shift_factor(law, value)
+            except ParameterError as exc:
+                raise ValueError(f"{where}: {exc}") from None
 
     # ------------------------------------------------------------------ derived views
     @property
@@ -402,6 +825,98 @@ class SweepConfig(_Strict):
                                             self._max_cells)
         return self._points
 
+    def rubber_arms(self) -> tuple:
+        """The Maxwell arms ((K_i [N m-3], tau_i [s]), ...) at the shift law's T_ref.
+
+        From ``rubber.prony``, ``rubber.prony_file`` (read once, relative to the config
+        file) or the preset; () for the Kelvin-Voigt rubber.
+
+        Raises
+        ------
+        rrm_fast.errors.ConfigError
+            A missing, oversized or invalid Prony table; a relative (g_i, tau_i) card with
+            K varied (it scales with K).
+        """
+        if self._arms is None:
+            self._arms = self._read_arms()
+        return self._arms
+
+    def _read_arms(self) -> tuple:
+        from rrm_fast.errors import ParameterError
+        from rrm_fast.rubber import RUBBERS, Rubber
+
+        r = self.rubber
+        if r.prony is not None:
+            return tuple((k, t) for k, t in r.prony)
+        if r.prony_file is None:
+            return RUBBERS[r.preset].prony if r.preset is not None else ()
+        where, path = "rubber.prony_file", self.path(r.prony_file)
+        if not path.is_file():
+            raise ConfigError(f"{where}: the Prony table {str(path)!r} does not exist; give a "
+                              "path relative to the config file.")
+        if path.stat().st_size > MAX_PRONY_FILE_BYTES:
+            raise ConfigError(f"{where}: {str(path)!r} has {path.stat().st_size:,} bytes, more "
+                              f"than {MAX_PRONY_FILE_BYTES:,}: a Prony table is a few lines.")
+        varied = "K" in self._axes or bool(self._points and "K" in self._points)
+        try:
+            if not varied:
+                arms = Rubber.from_table(path, K=r.K).prony
+            else:  # the arms must not depend on K: absolute K_i, not relative g_i
+                arms = Rubber.from_table(path, K=1.0).prony
+                if Rubber.from_table(path, K=2.0).prony != arms:
+                    raise ConfigError(
+                        f"{where}: {str(path)!r} is a relative (g_i, tau_i) card, scaled by "
+                        "the long-time stiffness K, and K is varied: fix rubber.K, or give a "
+                        "table with K_i and tau_i columns.")
+        except ParameterError as exc:
+            raise ConfigError(f"{where}: {exc}") from None
+        if len(arms) > MAX_PRONY_TERMS:
+            raise ConfigError(f"{where}: {str(path)!r} has {len(arms)} arms, more than "
+                              f"{MAX_PRONY_TERMS}: a fitted master curve needs 10-30.")
+        return arms
+
+    def rubber_kwargs(self) -> dict:
+        """The rubber model as :func:`rrm_fast.simulate` keywords: ``prony``, ``wlf`` or
+        ``arrhenius`` (K, C and temperature are parameters); {} for Kelvin-Voigt."""
+        from rrm_fast.rubber import WLF
+
+        out = {}
+        arms = self.rubber_arms()
+        if arms:
+            out["prony"] = arms
+        law = self.rubber.shift_law()
+        if law is not None:
+            out["wlf" if isinstance(law, WLF) else "arrhenius"] = tuple(
+                getattr(law, f) for f in law.__dataclass_fields__)
+        return out
+
+    def rubber_attrs(self) -> dict:
+        """Attributes of a result describing the rubber model (:meth:`rrm_fast.Rubber.
+        describe`, without K and C, which are coordinates); {} without a rubber model."""
+        from rrm_fast.rubber import RUBBERS, Rubber
+
+        r = self.rubber
+        if not r.has_model:
+            return {}
+        arms = self.rubber_arms()
+        if r.preset is not None:
+            name, description = r.preset, RUBBERS[r.preset].description
+            if r.prony is not None or r.prony_file is not None:
+                description += "; Maxwell arms from the config instead of the preset's"
+            if r.wlf is not None or r.arrhenius is not None:
+                description += "; shift law from the config instead of the preset's"
+        elif r.prony_file is not None:
+            name, description = Path(r.prony_file).stem, f"Prony table {r.prony_file}"
+        else:
+            name, description = "config", "Maxwell arms and shift law of the config"
+        out = Rubber(name, description, K=math.nan, C=math.nan, prony=arms,
+                     shift=r.shift_law()).describe()
+        out = {k: v for k, v in out.items() if k not in ("rubber_K", "rubber_C")
+               and not (isinstance(v, list) and not v)}  # NetCDF has no empty attributes
+        if r.prony_file is not None:
+            out["rubber_source"] = str(self.path(r.prony_file))
+        return out
+
     def fixed(self) -> dict[str, Any]:
         """Every parameter not swept and not in points, with its home value."""
         varied = set(self._axes) | set(self.points_table() or {})
@@ -411,6 +926,13 @@ class SweepConfig(_Strict):
     def resolved(self) -> dict:
         """The config with every value in SI, axes expanded: what the result records."""
         out = self.model_dump(mode="json", exclude={"sweep", "points", "profiles"})
+        rubber = out["rubber"]
+        for k in RUBBER_MODEL_KEYS:  # a Kelvin-Voigt config resolves as before
+            if rubber[k] is None:
+                del rubber[k]
+        if "prony_file" in rubber:  # the arms it holds, in SI (as points: a CSV's rows)
+            del rubber["prony_file"]
+            rubber["prony"] = [list(arm) for arm in self.rubber_arms()]
         out["profiles"] = [e.model_dump(mode="json", exclude_none=True) for e in self.profiles]
         out["sweep"] = {k: list(v) for k, v in self._axes.items()}
         table = self.points_table()
@@ -704,9 +1226,11 @@ def load_config(source, *, base_dir=None, max_cells=None) -> SweepConfig:
         config.points_table()
         try:
             config._check_complete()
+            config._check_shear()
             config.check_size()
         except ValueError as exc:
             raise ConfigError(f"{label}: invalid config: {exc}") from None
+    config.rubber_arms()  # a Prony table is read (and refused) now, not mid-sweep
     return config
 
 

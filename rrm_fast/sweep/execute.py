@@ -9,7 +9,9 @@ prints); :func:`execute` runs a plan's missing tasks and writes the file. Schedu
   its dashboard listens on a random 127.0.0.1 port (distributed cannot switch it off)
   and its link is printed when ``execution.dashboard`` is true;
 - ``tcp://HOST:PORT``: an existing dask cluster (its workers need rrm_fast installed; the
-  tasks carry the profile heights, so no shared disk is needed).
+  tasks carry the profile heights, so no shared disk is needed);
+- ``slurm``, ``pbs``, ``sge``, ``lsf``: a dask-jobqueue cluster whose workers are batch
+  jobs (:mod:`.hpc`), then run as ``tcp://``.
 
 The client is the only writer: it checkpoints each task's results as they arrive and
 writes the final NetCDF file, holding the output's lock (:class:`store.OutputLock`) from
@@ -32,6 +34,7 @@ import logging
 import math
 import os
 import sys
+import threading
 import time
 import uuid
 import warnings
@@ -43,7 +46,7 @@ import numpy as np
 
 from rrm_fast.errors import ConfigError, RRMError
 
-from . import store
+from . import hpc, store
 from .config import load_config
 from .grid import (THROUGHPUT, build_grid, compute_cells, estimate_costs, make_tasks,
                    profile_length_check, resolve_profiles, warm_up)
@@ -83,12 +86,30 @@ class Plan:
     target: float = 0.0
     throughput: float = THROUGHPUT
     probed: bool = False
+    sections: dict = field(default_factory=dict)  # store.section_hashes
+    reported_workers: int | None = None  # what a tcp:// scheduler said (use_scheduler_workers)
 
     @property
     def n_workers_estimate(self) -> int:
         if self.scheduler == "synchronous":
             return 1
+        if self.reported_workers is not None and self.scheduler.startswith("tcp://"):
+            return max(self.reported_workers, 1)
+        if self.scheduler in hpc.JOBQUEUE and not self.workers:  # one job
+            return hpc.processes_per_job(self.config.execution.jobqueue, self.scheduler)
         return self.workers or os.cpu_count() or 1
+
+    def size_tasks(self) -> None:
+        """Set the target cost of a task: 1/8 of a worker's share of the grid, within
+        MIN_TASK_SECONDS and ``execution.task_seconds``."""
+        per_task = float(self.costs.sum()) / (TASKS_PER_WORKER * self.n_workers_estimate)
+        self.target = min(max(per_task, MIN_TASK_SECONDS * self.throughput),
+                          self.config.execution.task_seconds * self.throughput)
+
+    def use_scheduler_workers(self, n: int) -> None:
+        """Estimate for the ``n`` workers a tcp:// scheduler reports (at least one)."""
+        self.reported_workers = int(n)
+        self.size_tasks()
 
     def tasks_for(self, cells) -> list:
         """Batch ``cells`` into tasks of about the plan's target cost."""
@@ -107,6 +128,10 @@ class Plan:
         tasks = self.tasks_for(np.arange(g.n_cells))
         total = float(self.costs.sum())
         w = self.n_workers_estimate
+        src = ""
+        if self.reported_workers is not None and self.scheduler.startswith("tcp://"):
+            src = (" (as the scheduler reports)" if self.reported_workers >= 1 else
+                   " (the scheduler reports none yet)")
         how = ("measured by a timed probe of one cell here" if self.probed
                else "a fixed figure: no cell could be timed")
         sizes = " x ".join(f"{d} {n}" for d, n in zip(g.dims, g.shape))
@@ -115,15 +140,19 @@ class Plan:
             f"grid: {sizes}{mu} = {g.n_cells} cells ({g.n_cells * g.n_mu} Crr values)",
             f"profiles: {', '.join(sp.profile.name for sp in g.profiles)}",
             f"tasks: {len(tasks)} (about {self.target / self.throughput:.2g} s of compute each)",
-            f"work: {total:.3g} element-steps (time steps x window slots, from prepare())",
+            f"work: {total:.3g} element-steps (time steps x window slots"
+            + (" x tread rows" if g.n_rows else "") + ", from prepare())",
             f"estimated run time: {self.estimated_seconds():.3g} s of compute on {w} "
-            f"worker(s) at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
+            f"worker(s){src} at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
             "a few seconds of cluster start-up",
             f"output: {self.output}",
         ]
         if self.invalid:
             lines.append(f"cells that will fail (rejected by prepare): {len(self.invalid)}; "
                          f"first: {self.invalid.first()}")
+        foreign = store.foreign_output(self.output, self.key, self.sections)
+        if foreign:
+            lines.append(f"note: {foreign}: a run refuses it unless --overwrite or --fresh")
         seconds = self.estimated_seconds()
         if seconds > LARGE_RUN_SECONDS:
             lines.append(f"note: a long run (about {_duration(seconds)} of compute); the "
@@ -230,6 +259,11 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
             raise ConfigError(f"--scheduler: {exc.errors()[0]['msg'][len('Value error, '):]}"
                               ) from None
         cfg.execution.scheduler = scheduler
+    try:  # the jobqueue keys of the scheduler that runs (cores and memory given)
+        hpc.check_options(cfg.execution.scheduler, cfg.execution.jobqueue, complete=True)
+    except ValueError as exc:
+        raise ConfigError(str(exc) if scheduler is None else f"--scheduler {scheduler}: {exc}"
+                          ) from None
     if workers is not None:
         from .config import MAX_WORKERS
 
@@ -257,13 +291,11 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     profile_length_check(grid, invalid)
     key = store.sweep_key(cfg.resolved(), profiles)
     p = Plan(cfg, out, grid, costs, invalid, key, cfg.execution.scheduler,
-             cfg.execution.workers, cfg.store_profiles)
+             cfg.execution.workers, cfg.store_profiles,
+             sections=store.section_hashes(cfg.resolved(), profiles))
     if probe:
         p.throughput, p.probed = _probe(grid, costs, invalid)
-    total = float(costs.sum())
-    per_task = total / (TASKS_PER_WORKER * p.n_workers_estimate)
-    p.target = min(max(per_task, MIN_TASK_SECONDS * p.throughput),
-                   cfg.execution.task_seconds * p.throughput)
+    p.size_tasks()
     return p
 
 
@@ -290,7 +322,7 @@ def _probe(grid, costs, invalid):
     if small[cell] <= 0.0:  # no valid cell is small: the cheapest one
         del small
         cell = int(np.argmin(np.where(costs > 0, costs, np.inf)))
-    from rrm_fast.model import prepare, run
+    from .grid import prepare_cell, run_cell
 
     warm_up()
     p, params = grid.cell(cell)
@@ -298,13 +330,15 @@ def _probe(grid, costs, invalid):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            setup = prepare(prof.z, prof.dx, checked=True, **params)
+            setup = prepare_cell(prof.z, prof.dx, params)
     except RRMError:
         return THROUGHPUT, False
     seconds = math.inf
     for _ in range(3):  # best of three: a busy machine should not shrink the tasks
         t0 = time.perf_counter()
-        run(setup)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            run_cell(setup)
         seconds = min(seconds, time.perf_counter() - t0)
     if seconds <= 0:
         return THROUGHPUT, False
@@ -489,13 +523,15 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
             client = Client(cluster, set_as_default=False)
             if p.config.execution.dashboard:
                 log(f"dashboard: {client.dashboard_link}")
+        elif p.scheduler in hpc.JOBQUEUE:  # submits the jobs, waits for a first worker
+            cluster, client = hpc.start(p, log)
         else:
             client = _connect(p.scheduler, p.config.execution.connect_timeout)
         pending = {}  # future -> task
         try:
             with client.as_current():
                 n_workers = _workers(client) or 1
-                if p.scheduler != "local":
+                if "://" in p.scheduler:
                     log(f"connected to {p.scheduler}: {n_workers} worker(s)")
                 try:  # compile before the clock starts: the phase times scheduling
                     client.run(warm_up)
@@ -568,15 +604,19 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                     now = time.monotonic()
                     if pending and now - checked > HEALTH_SECONDS:  # no workers left?
                         checked = now
-                        if _workers(client):
+                        alive = _workers(client)
+                        if alive:  # workers that join later (batch jobs) get tasks too
                             no_workers_since = None
+                            n_workers = max(n_workers, alive)
+                            in_flight = max(in_flight, IN_FLIGHT_PER_WORKER * alive)
                         elif no_workers_since is None:
                             no_workers_since = now
                         elif now - no_workers_since > NO_WORKERS_SECONDS:
                             raise ClusterLostError(
                                 f"the dask cluster at {p.scheduler} has had no worker for "
                                 f"{NO_WORKERS_SECONDS:.0f} s (its workers died or were "
-                                "stopped)")
+                                "stopped" + (", or their jobs reached their walltime"
+                                             if p.scheduler in hpc.JOBQUEUE else "") + ")")
                 if lost:
                     log(f"{sum(lost.values())} task send(s) failed on the cluster (e.g. "
                         f"{lost.most_common(1)[0][0][:120]}); each task is sent up to "
@@ -590,23 +630,27 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                 client.close(timeout=10)
             except Exception:  # a lost scheduler: nothing to close cleanly
                 pass
-            if cluster is not None:
-                cluster.close()
+            if cluster is not None:  # a jobqueue cluster cancels its jobs
+                hpc.close(cluster) if p.scheduler in hpc.JOBQUEUE else cluster.close()
 
 
 def _lost_message(p: Plan) -> str:
-    where = f"at {p.scheduler}" if p.scheduler != "local" else "of the local dask cluster"
+    where = (f"at {p.scheduler}" if "://" in p.scheduler
+             else f"of the {p.scheduler} dask cluster (in this process)")
     return f"lost the dask scheduler {where} during the run"
 
 
-def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
+def execute(p: Plan, *, fresh=False, overwrite=False, quiet=True, log=None) -> Outcome:
     """Run the missing cells of a plan, checkpointing as results arrive; write the file.
 
     Parameters
     ----------
     p : Plan
     fresh : bool
-        Discard an existing checkpoint instead of resuming it.
+        Discard an existing checkpoint instead of resuming it (and replace the output).
+    overwrite : bool
+        Replace an existing output written by another config (without it, such an output
+        is refused: ConfigError). The same config's own output is always replaced.
     quiet : bool
         No progress bar.
     log : callable, optional
@@ -618,6 +662,9 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
 
     Raises
     ------
+    rrm_fast.errors.ConfigError
+        The output exists and was written by another config (without ``overwrite`` or
+        ``fresh``), or the checkpoint by another sweep (without ``fresh``).
     store.OutputBusyError
         Another live run holds the output.
     store.StorageError
@@ -635,17 +682,27 @@ def execute(p: Plan, *, fresh=False, quiet=True, log=None) -> Outcome:
                 # above a progress bar, if one is drawn, not inside its line
                 tqdm.write(msg, file=sys.stderr)
     with store.OutputLock(p.output):
-        return _execute_locked(p, fresh, quiet, log)
+        return _execute_locked(p, fresh, quiet, log, overwrite)
 
 
-def _execute_locked(p: Plan, fresh, quiet, log) -> Outcome:
+def _import_writer():
+    """Import what writing the result needs (xarray, netCDF4: about a second)."""
+    import netCDF4  # noqa: F401
+    import xarray  # noqa: F401
+
+
+def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     wall0 = time.perf_counter()
+    # while the cells compute (the kernels release the GIL), not after them
+    threading.Thread(target=_import_writer, name="rrm-import", daemon=True).start()
     g = p.grid
     for path in store.remove_stale_temporaries(p.output):
         log(f"removed {path.name}, left by a run killed while writing {p.output.name}")
-    checkpoint = store.Checkpoint(p.output, p.key)
+    checkpoint = store.Checkpoint(p.output, p.key, p.sections)
+    if not (fresh or overwrite or checkpoint.has_results):  # (a checkpoint checks its key)
+        store.check_output(p.output, p.key, p.sections)
     shards = checkpoint.open(fresh=fresh, n_cells=g.n_cells, n_mu=g.n_mu)
-    results = store.CellResults(g.n_cells, g.n_mu)
+    results = store.CellResults(g.n_cells, g.n_mu, g.n_rows)
     for shard in shards:
         results.fill(shard)
     problems = list(checkpoint.problems)
@@ -708,7 +765,8 @@ def _execute_locked(p: Plan, fresh, quiet, log) -> Outcome:
     finally:
         if progress is not None:
             progress.close()
-    ds = store.build_dataset(g, results, resolved=p.config.resolved(), key=p.key,
+    ds = store.build_dataset(g, results, sections=p.sections,
+                             resolved=p.config.resolved(), key=p.key,
                              source=p.config.source, store_profiles=p.store_profiles)
     try:
         store.write_netcdf(ds, p.output)
@@ -748,7 +806,7 @@ class KeyboardInterruptWithState(KeyboardInterrupt):
 
 
 def run_sweep(config, *, fresh=False, scheduler=None, workers=None, quiet=True,
-              output=None):
+              output=None, overwrite=False):
     """Run a sweep and return its Dataset (the notebook entry point).
 
     Parameters
@@ -758,13 +816,18 @@ def run_sweep(config, *, fresh=False, scheduler=None, workers=None, quiet=True,
     fresh : bool
         Discard an existing checkpoint instead of resuming it.
     scheduler : str, optional
-        ``"local"``, ``"synchronous"`` or ``"tcp://HOST:PORT"``; default from the config.
+        ``"local"``, ``"synchronous"``, ``"tcp://HOST:PORT"`` or a batch system
+        (``"slurm"``, ``"pbs"``, ``"sge"``, ``"lsf"``); default from the config.
     workers : int, optional
-        Worker processes of the local cluster; default: one per core.
+        Worker processes of the local cluster (default: one per core), or of a batch
+        system's jobs (default: one job).
     quiet : bool
         No progress bar and no messages.
     output : str or os.PathLike, optional
         The NetCDF file to write; default from the config.
+    overwrite : bool
+        Replace an existing output written by another config (refused otherwise, unless
+        ``fresh``); the same config's own output is always replaced.
 
     Returns
     -------
@@ -772,7 +835,7 @@ def run_sweep(config, *, fresh=False, scheduler=None, workers=None, quiet=True,
         The Crr field, as written to the output file.
     """
     p = plan(config, scheduler=scheduler, workers=workers, output=output)
-    outcome = execute(p, fresh=fresh, quiet=quiet)
+    outcome = execute(p, fresh=fresh, overwrite=overwrite, quiet=quiet)
     if not quiet:
         print(outcome.summary(), file=sys.stderr)
     return outcome.dataset

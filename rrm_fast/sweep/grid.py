@@ -46,6 +46,13 @@ CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
 CELL_INTS = ("half_slots", "n_avg")
 MU_FLOATS = ("crr", "crr_std", "crr_sem", "crr_dissipation")
 
+# Cost of an element-step of the coupled areal kernel (G > 0: one LCP per step) against
+# the uncoupled one, for the plan's estimates: 10-12x (benchmarks/areal_results.md).
+COUPLED_COST = 10.0
+# Per-row results of areal profiles, over (cell, row, mu_loc) and (cell, row).
+ROW_MU_FLOATS = ("crr_row",)
+ROW_FLOATS = ("load_row",)
+
 # What step 1 depends on (besides dx): rrm_fast.model.window_key.
 WINDOW_PARAMS = ("radius", "width", "load", "K", "K_static", "geometry", "contact_length")
 PLAN_CHUNK = 1 << 18  # cells per numpy pass of estimate_costs (bounds its temporaries)
@@ -67,11 +74,32 @@ class CellError(typing.NamedTuple):
 
 @dataclass(frozen=True)
 class SweepProfile:
-    """A resolved profile of the sweep and the set it belongs to."""
+    """A resolved profile of the sweep and the set it belongs to.
 
-    profile: object  # rrm_fast.profiles.Profile
+    ``profile`` is a 1-D :class:`rrm_fast.profiles.Profile` or, for an areal entry, the
+    :class:`rrm_fast.profiles.ArealProfile` of the strip under the tire (its rows are the
+    tread rows). ``spacing`` is the entry's ISO 13473-1 interval [m] (None: from the data).
+    """
+
+    profile: object  # rrm_fast.profiles.Profile or ArealProfile
     set: str
     spike_alpha: float | None = CleaningOptions.spike_alpha  # the cleaning's, used for MPD
+    spacing: float | None = None
+
+    @property
+    def areal(self) -> bool:
+        """Whether the profile is an areal strip (heights of shape (rows, samples))."""
+        return self.profile.z.ndim == 2
+
+    @property
+    def n_rows(self) -> int:
+        """Tread rows: the strip's rows, 1 for a line."""
+        return int(self.profile.z.shape[0]) if self.areal else 1
+
+    @property
+    def n_samples(self) -> int:
+        """Samples along travel, M."""
+        return int(self.profile.z.shape[-1])
 
 
 @dataclass(frozen=True)
@@ -112,12 +140,20 @@ class Grid:
         The mu_loc axis [1] when swept; None when fixed or a points column.
     fixed : dict
         Parameters neither swept nor in points: name -> SI value (None: computed).
+    rubber : dict
+        The rubber model every cell shares, as keywords of :func:`rrm_fast.model.compute`
+        (``prony``, ``wlf`` or ``arrhenius``; :meth:`SweepConfig.rubber_kwargs`); empty
+        for the Kelvin-Voigt rubber.
+    rubber_attrs : dict
+        The result's attributes describing that rubber (:meth:`SweepConfig.rubber_attrs`).
     """
 
     profiles: list
     axes: list
     mu: list | None
     fixed: dict
+    rubber: dict = dataclasses.field(default_factory=dict)
+    rubber_attrs: dict = dataclasses.field(default_factory=dict)
 
     @property
     def dims(self) -> tuple:
@@ -136,10 +172,16 @@ class Grid:
     def n_mu(self) -> int:
         return len(self.mu) if self.mu is not None else 1
 
+    @property
+    def n_rows(self) -> int:
+        """Length of the ``row`` dim of the per-row results: the most rows of an areal
+        profile; 0 when every profile is a line (the results then have no ``row``)."""
+        return max((sp.n_rows for sp in self.profiles if sp.areal), default=0)
+
     def cell(self, index: int) -> tuple[int, dict]:
         """Profile index and the :func:`rrm_fast.model.compute` keywords of a cell."""
         idx = np.unravel_index(index, self.shape)
-        params = dict(self.fixed)
+        params = dict(self.fixed, **self.rubber)
         for axis, i in zip(self.axes, idx[1:]):
             for name, values in axis.params.items():
                 params[name] = values[i]
@@ -159,7 +201,7 @@ class Grid:
                    for name, values in axis.params.items()]
         out = []
         for j in range(cells.size):
-            params = dict(self.fixed)
+            params = dict(self.fixed, **self.rubber)
             for name, values, where in columns:
                 params[name] = values[where[j]]
             mu = params.get("mu_loc")
@@ -182,49 +224,23 @@ def resolve_profiles(config) -> list[SweepProfile]:
     Returns
     -------
     list of SweepProfile
-        One per surrogate or file entry, one per matching file of a set (sorted by path).
+        One per surrogate, file or areal entry, one per matching file of a set (sorted by
+        path). An areal entry's profile is its strip under the tire (:func:`areal_strip`).
 
     Raises
     ------
     rrm_fast.errors.ProfileError
-        A missing, unreadable or uncleanable file, an unknown surrogate.
+        A missing, unreadable or uncleanable file, an unknown surrogate, a strip outside
+        its surface.
     rrm_fast.errors.ConfigError
-        A set whose glob matches nothing, or two profiles with the same name.
+        A set whose glob matches nothing, two profiles with the same name, or a
+        ``spacing`` the profile's spacing cannot use.
     """
-    from rrm_fast.profiles import load_profile, surrogate
+    from rrm_fast.profiles import naming
 
-    out = []
-    for i, entry in enumerate(config.profiles):
-        where = f"profiles[{i}]"
-        if entry.kind == "surrogate":
-            kwargs = {k: v for k, v in (("length", entry.length), ("dx", entry.dx),
-                                        ("seed", entry.seed)) if v is not None}
-            p = surrogate(entry.surrogate, **kwargs)
-            name = entry.name or entry.surrogate
-            if p.name != name:
-                p = dataclasses.replace(p, name=name)
-            out.append(SweepProfile(p, entry.set or name))
-        elif entry.kind == "file":
-            path = config.path(entry.file)
-            if not path.exists():
-                raise ProfileError(
-                    f"{where}: the profile file {str(path)!r} does not exist (paths are "
-                    f"relative to the config file, {str(config.base_dir)!r}); fix 'file'."
-                )
-            p = load_profile(path, name=entry.name, **entry.cleaning())
-            out.append(SweepProfile(p, entry.set or p.name,
-                                    entry.options().texture_spike_alpha))
-        else:
-            pattern = str(config.path(entry.files))
-            paths = sorted(glob.glob(pattern))
-            if not paths:
-                raise ConfigError(
-                    f"{where}: the set {entry.set!r} matches no file ({pattern!r}); fix "
-                    "'files' (a glob relative to the config file)."
-                )
-            for path in paths:
-                out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set,
-                                        entry.options().texture_spike_alpha))
+    # the messages of the readers and the cleaning name YAML keys, as the user wrote them
+    with naming.interface("config"):
+        out = _resolve_profiles(config)
     seen = {}
     for sp in out:
         if sp.profile.name in seen:
@@ -237,6 +253,116 @@ def resolve_profiles(config) -> list[SweepProfile]:
     return out
 
 
+def _resolve_profiles(config) -> list[SweepProfile]:
+    from rrm_fast.profiles import iso_spacing, load_profile, surrogate
+
+    out = []
+    for i, entry in enumerate(config.profiles):
+        where = f"profiles[{i}]"
+        first = len(out)
+        if entry.areal:
+            p = areal_strip(config, entry, where)
+            out.append(SweepProfile(p, entry.set or p.name,
+                                    entry.options().texture_spike_alpha, entry.spacing))
+        elif entry.kind == "surrogate":
+            kwargs = {k: v for k, v in (("length", entry.length), ("dx", entry.dx),
+                                        ("seed", entry.seed)) if v is not None}
+            p = surrogate(entry.surrogate, **kwargs)
+            name = entry.name or entry.surrogate
+            if p.name != name:
+                p = dataclasses.replace(p, name=name)
+            out.append(SweepProfile(p, entry.set or name, spacing=entry.spacing))
+        elif entry.kind == "file":
+            path = config.path(entry.file)
+            if not path.exists():
+                raise ProfileError(
+                    f"{where}: the profile file {str(path)!r} does not exist (paths are "
+                    f"relative to the config file, {str(config.base_dir)!r}); fix 'file'."
+                )
+            p = load_profile(path, name=entry.name, **entry.cleaning())
+            out.append(SweepProfile(p, entry.set or p.name,
+                                    entry.options().texture_spike_alpha, entry.spacing))
+        else:
+            pattern = str(config.path(entry.files))
+            paths = sorted(glob.glob(pattern))
+            if not paths:
+                raise ConfigError(
+                    f"{where}: the set {entry.set!r} matches no file ({pattern!r}); fix "
+                    "'files' (a glob relative to the config file)."
+                )
+            for path in paths:
+                out.append(SweepProfile(load_profile(path, **entry.cleaning()), entry.set,
+                                        entry.options().texture_spike_alpha, entry.spacing))
+        if entry.spacing is not None:  # an interval this profile cannot use: say so now
+            for sp in out[first:]:
+                try:
+                    iso_spacing(sp.profile.dx, entry.spacing,
+                                label=f"{where}.spacing ({sp.profile.name})")
+                except ProfileError as exc:
+                    raise ConfigError(str(exc)) from None
+    return out
+
+
+def areal_strip(config, entry, where):
+    """The :class:`~rrm_fast.profiles.ArealProfile` of an areal entry: its strip.
+
+    The surface is read (``surface``: :func:`~rrm_fast.profiles.load_areal`), stacked
+    (``lines``: :func:`~rrm_fast.profiles.stack_lines`, files sorted by path) or generated
+    (``generate``), then cut to ``y_range`` and resampled to ``rows`` tread rows
+    (:func:`~rrm_fast.profiles.strip`; default: the surface's rows over the strip).
+    """
+    from rrm_fast.model import MAX_PROFILE_SAMPLES
+    from rrm_fast.profiles import areal
+    from rrm_fast.profiles.io import MAX_FILE_BYTES
+
+    options = {k: v for k, v in entry.cleaning().items()
+               if k in CleaningOptions.fields() and k != "dx"}
+    if entry.kind == "surface":
+        path = config.path(entry.surface)
+        if not path.is_file():
+            raise ProfileError(
+                f"{where}: the surface file {str(path)!r} does not exist (paths are relative "
+                f"to the config file, {str(config.base_dir)!r}); fix 'surface'.")
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise ProfileError(f"{where}: the surface file {str(path)!r} has "
+                               f"{path.stat().st_size:,} bytes, more than {MAX_FILE_BYTES:,}: "
+                               "cut it to the strip under the tire first.")
+        reader = {k: getattr(entry, k) for k in ("fmt", "units", "dx", "dy", "travel")
+                  if getattr(entry, k) is not None}
+        surface = areal.load_areal(path, name=entry.name, **reader, **options)
+    elif entry.kind == "lines":
+        pattern = str(config.path(entry.lines))
+        paths = sorted(glob.glob(pattern))
+        if not paths:
+            raise ConfigError(f"{where}: 'lines' matches no file ({pattern!r}); fix the glob "
+                              "(relative to the config file).")
+        surface = areal.stack_lines(paths, entry.dy, name=entry.name, **entry.cleaning())
+    else:
+        func, spec = entry.generator()
+        try:
+            surface = func(**spec)
+        except (TypeError, ValueError) as exc:  # ProfileError included
+            raise ConfigError(f"{where}.generate: {exc}") from None
+        if entry.name is not None:
+            surface = dataclasses.replace(surface, name=entry.name)
+    if entry.rows is not None:
+        rows = entry.rows
+    elif entry.y_range is None:
+        rows = surface.n_rows
+    else:
+        rows = max(1, round((entry.y_range[1] - entry.y_range[0]) / surface.dy))
+    if rows * surface.n_samples > MAX_PROFILE_SAMPLES:
+        raise ProfileError(
+            f"{where}: {rows} rows of {surface.n_samples} samples are "
+            f"{rows * surface.n_samples:,} heights, more than the limit of "
+            f"{MAX_PROFILE_SAMPLES:,}: use fewer rows, a shorter surface (x_range) or a "
+            "coarser dx.")
+    try:
+        return surface.strip(rows, y_range=entry.y_range)
+    except ProfileError as exc:
+        raise ProfileError(f"{where} (y_range, rows): {exc}") from None
+
+
 def build_grid(config, profiles) -> Grid:
     """The grid of ``config`` over the resolved ``profiles``."""
     axes_cfg = config.axes()
@@ -245,7 +371,11 @@ def build_grid(config, profiles) -> Grid:
     table = config.points_table()
     if table is not None:
         axes.append(Axis("point", {k: list(v) for k, v in table.items()}))
-    return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=config.fixed())
+    fixed = config.fixed()
+    if fixed.get("temperature", 0.0) is None:  # not an input: no coordinate, no keyword
+        del fixed["temperature"]
+    return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=fixed,
+                rubber=config.rubber_kwargs(), rubber_attrs=config.rubber_attrs())
 
 
 class Rejected:
@@ -278,15 +408,13 @@ class Rejected:
         cell = int(cell)
         if not self.kind[cell]:
             return default
-        from rrm_fast.model import plan_cell
-
         p, params = self.grid.cell(cell)
-        prof = self.grid.profiles[p].profile
+        sp = self.grid.profiles[p]
         params = {k: v for k, v in params.items() if k != "mu_loc"}
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                plan_cell(prof.z.size, prof.dx, params)
+                plan_one(sp.n_samples, sp.profile.dx, params)
         except RRMError as exc:
             return CellError.of(exc)
         return CellError(self.KINDS[self.kind[cell]], "rejected by the plan")
@@ -306,13 +434,47 @@ def _kind_code(exc) -> int:
     return Rejected.KINDS.index(name) if name in Rejected.KINDS else len(Rejected.KINDS) - 1
 
 
+def plan_one(n_samples, dx, params):
+    """:func:`rrm_fast.model.plan_cell` of one cell, as :func:`rrm_fast.model.prepare`
+    plans it: the rubber shifted to the cell's temperature first (C and every tau_i times
+    a_T, :func:`rrm_fast.model.shifted_rubber`). :func:`estimate_costs` vectorises it."""
+    from rrm_fast.model import RUBBER_KEYS, plan_cell, shifted_rubber
+
+    taus = ()
+    if any(params.get(k) is not None for k in RUBBER_KEYS):
+        C, arms, _, _ = shifted_rubber(params["C"], *(params.get(k) for k in RUBBER_KEYS))
+        params, taus = dict(params, C=C), [t for _, t in arms]
+    return plan_cell(n_samples, dx, params, taus=taus)
+
+
+def _shift_factors(values, rubber: dict) -> np.ndarray:
+    """a_T of each temperature in ``values`` [K] (None: no temperature, a_T = 1) under the
+    shift law of ``rubber`` (:attr:`Grid.rubber`); NaN where the model refuses it."""
+    from rrm_fast.model import shifted_rubber
+
+    law = {k: rubber.get(k) for k in ("wlf", "arrhenius")}
+    known = {}
+    out = np.empty(len(values))
+    for i, value in enumerate(values):
+        if value not in known:
+            try:
+                known[value] = shifted_rubber(0.0, None, value, **law)[2]
+            except RRMError:
+                known[value] = np.nan
+        out[i] = known[value]
+    return out
+
+
 def _numeric(values) -> np.ndarray:
     """Parameter values as float64, NaN for None (a nullable parameter left to the model)."""
     return np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
 
 
 def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
-    """Element-steps (steps x window slots) of every cell, without running it.
+    """Element-steps (steps x window slots x rows) of every cell, without running it.
+
+    An areal profile's cell costs its rows times a line's, and :data:`COUPLED_COST` times
+    more with a shear layer (G > 0, more than one row).
 
     Step 1 (:func:`rrm_fast.model.window_for`) runs once per distinct window, over the
     sub-grid of the profiles and the axes that hold a window parameter; the other checks
@@ -327,10 +489,11 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
     rejected : Rejected
         The cells the model rejects, with the reason of each on demand.
     """
+    from rrm_fast.areal import check_areal_heights
     from rrm_fast.model import MAX_PROFILE_SAMPLES, check_heights, window_for, window_key
 
     for sp in grid.profiles:  # once here, so that the workers need not
-        check_heights(sp.profile.z)
+        (check_areal_heights if sp.areal else check_heights)(sp.profile.z)
     shape = grid.shape
     where = grid.axis_of()
     costs = np.zeros(grid.n_cells)
@@ -356,14 +519,19 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
                 windows[key] = (-1, _kind_code(exc))
         half[idx], wkind[idx] = windows[key]
 
-    numeric = ("C", "speed", "K", "groove_pitch", "groove_width")
+    numeric = ("C", "speed", "K", "groove_pitch", "groove_width", "G")
     axis_values = {n: _numeric(grid.axes[where[n] - 1].params[n]) for n in numeric
                    if n in where}
     fixed = {n: (np.nan if grid.fixed[n] is None else float(grid.fixed[n])) for n in numeric
              if n not in where}
+    # the rubber at each cell's temperature (plan_one): C and the slowest arm times a_T
+    t_axis = where.get("temperature")
+    a_values = _shift_factors(grid.axes[t_axis - 1].params["temperature"] if t_axis else
+                              [grid.fixed.get("temperature")], grid.rubber)
+    tau_max = max((t for _, t in grid.rubber.get("prony", ())), default=None)
     per_profile = math.prod(shape[1:])
     for p, sp in enumerate(grid.profiles):
-        m, dx = sp.profile.z.size, sp.profile.dx
+        m, dx = sp.n_samples, sp.profile.dx
         first = p * per_profile
         if m > MAX_PROFILE_SAMPLES:
             kind[first:first + per_profile] = profile_error
@@ -380,7 +548,9 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
 
             sub = (np.full(local.size, p),) + tuple(idx[a - 1] for a in w_axes)
             k_a = half[sub]
-            code = wkind[sub].copy()
+            a_t = a_values[idx[t_axis - 1]] if t_axis else np.full(local.size, a_values[0])
+            # a temperature the shift law refuses fails before step 1 (prepare's order)
+            code = np.where(np.isnan(a_t), parameter, wkind[sub]).astype(np.int8)
             ok = code == 0
             n_slots = 2 * k_a + 1
             with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
@@ -394,7 +564,13 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
                 ok &= ~bad
                 # warm-up (model.warm_steps) and the profile length
                 K = col("K")
-                relax = 5.0 * col("C") * col("speed") / (K * dx)
+                relax = 5.0 * (col("C") * a_t) * col("speed") / (K * dx)
+                if tau_max is not None:  # the slowest arm at the temperature
+                    relax_arm = 5.0 * (tau_max * a_t) * col("speed") / dx
+                    bad = ~(relax_arm < MAX_PROFILE_SAMPLES)
+                    code[ok & bad] = profile_error
+                    ok &= ~bad
+                    relax = np.maximum(relax, relax_arm)
                 bad = ~(relax < MAX_PROFILE_SAMPLES) | ~(K * dx > 0.0)
                 code[ok & bad] = profile_error
                 ok &= ~bad
@@ -404,8 +580,9 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
                 code[ok & bad] = profile_error
                 ok &= ~bad
             kind[first + start:first + stop] = code
+            rows = sp.n_rows * np.where((col("G") > 0.0) & (sp.n_rows > 1), COUPLED_COST, 1.0)
             costs[first + start:first + stop] = np.where(
-                ok, n_steps.astype(np.float64) * n_slots, 0.0)
+                ok, n_steps.astype(np.float64) * n_slots * rows, 0.0)
     return costs, Rejected(grid, kind)
 
 
@@ -462,13 +639,38 @@ def warm_up() -> float:
 _WARNINGS = threading.Lock()
 
 
+def prepare_cell(z, dx, params, window=None):
+    """The setup of one cell whose values the client checked (config and plan).
+
+    :func:`rrm_fast.model.prepare` for a line (1-D ``z``), :func:`rrm_fast.areal.
+    prepare_areal` for an areal strip (2-D ``z``, ``params["G"]`` its shear layer).
+    """
+    if np.ndim(z) == 2:
+        from rrm_fast.areal import prepare_areal
+
+        params = dict(params)
+        return prepare_areal(z, dx, G=params.pop("G", 0.0), checked=True, window=window,
+                             **params)
+    from rrm_fast.model import prepare
+
+    return prepare(z, dx, checked=True, window=window, **params)
+
+
+def run_cell(setup):
+    """Run and reduce a :func:`prepare_cell` setup (``rrm_fast.model.run`` or ``run_areal``)."""
+    from rrm_fast.areal import ArealSetup, run_areal
+    from rrm_fast.model import run
+
+    return run_areal(setup) if isinstance(setup, ArealSetup) else run(setup)
+
+
 def compute_cells(z, dx, params_list, cells) -> dict:
     """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
     Parameters
     ----------
     z : numpy.ndarray
-        Profile heights [m].
+        Profile heights [m]: a line (M,) or an areal strip (rows, M).
     dx : float
         Profile spacing [m].
     params_list : list of dict
@@ -482,7 +684,8 @@ def compute_cells(z, dx, params_list, cells) -> dict:
         ``cells``; ``crr``, ``crr_std``, ``crr_sem``, ``crr_dissipation``, ``locked_steps``,
         ``status`` over (cell, mu_loc);
         ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``,
-        ``error`` (``"Class: message"``, empty when the cell ran) and ``error_type`` (the
+        ``crr_row`` (cell, row, mu_loc) and ``load_row`` (cell, row) [N] (a line: one row,
+        crr and its mean load), ``error`` (``"Class: message"``, empty when the cell ran) and ``error_type`` (the
         class name) over cells; ``warning`` (text of the
         first RRMWarning per cell); ``seconds`` (compute time of the task [s]),
         ``started``, ``finished`` (wall clock [s]) and ``worker`` (host:pid), from which
@@ -493,7 +696,8 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     import socket
     import time
 
-    from rrm_fast.model import batch_groups, batch_steps, prepare, reduce_steps, window_key
+    from rrm_fast.areal import areal_steps, reduce_areal_steps
+    from rrm_fast.model import batch_groups, batch_steps, reduce_steps, window_key
 
     started = time.time()
     t0 = time.perf_counter()
@@ -504,6 +708,10 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     out["status"] = np.full((n, n_mu), metadata.STATUS_FAILED, dtype=np.int8)
     out.update({k: np.full(n, np.nan) for k in CELL_FLOATS})
     out.update({k: np.full(n, -1, dtype=np.int64) for k in CELL_INTS})
+    areal = np.ndim(z) == 2
+    n_rows = int(np.shape(z)[0]) if areal else 1  # a line is one row
+    out.update({k: np.full((n, n_rows, n_mu), np.nan) for k in ROW_MU_FLOATS})
+    out.update({k: np.full((n, n_rows), np.nan) for k in ROW_FLOATS})
     errors, kinds, warns = [""] * n, [""] * n, [""] * n
 
     def failed(i, exc):  # any failure is the cell's, recorded, never fatal
@@ -518,20 +726,24 @@ def compute_cells(z, dx, params_list, cells) -> dict:
                 warnings.simplefilter("always")
                 key = window_key(dx, params)
                 # the client checked the heights and every value (config, plan)
-                setup = prepare(z, dx, checked=True, window=windows.get(key), **params)
-                windows[key] = setup.window
+                setup = prepare_cell(z, dx, params, windows.get(key))
+                windows[key] = (setup.line if areal else setup).window
             setups[i] = setup
             if caught:
                 warns[i] = str(caught[0].message)
         except Exception as exc:
             failed(i, exc)
     # cells that share a window, kinematics, tread and mu list step together as the lanes
-    # of the batched kernel (identical to one at a time, bit for bit)
+    # of the batched kernel (identical to one at a time, bit for bit); areal cells run one
+    # by one through the areal kernel
     ready = list(setups)
-    for group in batch_groups([setups[i] for i in ready]):
+    groups = ([[k] for k in range(len(ready))] if areal
+              else batch_groups([setups[i] for i in ready]))
+    for group in groups:
         cells_ = [ready[k] for k in group]
         try:
-            steps = batch_steps([setups[i] for i in cells_])
+            steps = ([areal_steps(setups[cells_[0]])] if areal
+                     else batch_steps([setups[i] for i in cells_]))
         except Exception as exc:
             for i in cells_:
                 failed(i, exc)
@@ -540,7 +752,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
             try:
                 with _WARNINGS, warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
-                    r = reduce_steps(setups[i], st)
+                    r = (reduce_areal_steps if areal else reduce_steps)(setups[i], st)
                 if caught and not warns[i]:
                     warns[i] = str(caught[0].message)
             except Exception as exc:
@@ -550,6 +762,11 @@ def compute_cells(z, dx, params_list, cells) -> dict:
                 out[k][i] = getattr(r, k)
             for k in CELL_FLOATS + CELL_INTS:
                 out[k][i] = getattr(r, k)
+            if areal:
+                out["crr_row"][i], out["load_row"][i] = r.crr_row, r.load_row
+            else:  # the line's one row: all of Crr and the mean load (as the areal kernel)
+                out["crr_row"][i, 0] = r.crr
+                out["load_row"][i, 0] = float(np.mean(st["load"][setups[i].n_warm:]))
     out["error"] = np.array(errors, dtype=str)
     out["error_type"] = np.array(kinds, dtype=str)
     out["warning"] = np.array(warns, dtype=str)

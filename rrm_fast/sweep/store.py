@@ -40,7 +40,7 @@ import yaml
 from rrm_fast import __version__, metadata
 from rrm_fast.errors import ConfigError, RRMError
 
-from .grid import CELL_FLOATS, CELL_INTS, MU_FLOATS
+from .grid import CELL_FLOATS, CELL_INTS, MU_FLOATS, ROW_FLOATS, ROW_MU_FLOATS
 
 __all__ = ["CellResults", "Checkpoint", "OutputBusyError", "OutputLock", "StorageError",
            "build_dataset", "check_writable", "sweep_key", "to_csv", "write_netcdf"]
@@ -49,6 +49,7 @@ DEPENDENCIES = ("numpy", "numba", "scipy", "xarray", "netCDF4", "dask", "distrib
                 "PyYAML", "pydantic", "pint")
 NOT_COMPUTED = "not computed"
 PHYSICS_SOURCES = ("model.py", "contact.py", "kernel.py", "params.py")
+AREAL_SOURCES = ("areal.py",)  # in the key of sweeps with areal profiles
 KEY_TAG = 16  # hex digits of the sweep key in a shard's name
 SHARD_FIELDS = ("cells", "locked_steps", "status", "error", "warning", *MU_FLOATS,
                 *CELL_FLOATS, *CELL_INTS)
@@ -98,9 +99,12 @@ def _bytes(n: float) -> str:
 
 
 def identity_config(resolved: dict) -> dict:
-    """The part of a resolved config that decides the numbers (no output, execution)."""
+    """The part of a resolved config that decides the numbers (no output, execution).
+
+    ``preset`` is left out too: the values it filled are in their sections.
+    """
     return {k: v for k, v in resolved.items()
-            if k not in ("output", "execution", "store_profiles")}
+            if k not in ("output", "execution", "store_profiles", "preset")}
 
 
 def sweep_key(resolved: dict, profiles) -> str:
@@ -120,21 +124,63 @@ def sweep_key(resolved: dict, profiles) -> str:
     """
     h = hashlib.sha256()
     h.update(yaml.safe_dump(identity_config(resolved), sort_keys=True).encode())
-    for sp in profiles:
-        h.update(f"{sp.set}/{sp.profile.name}:{sp.profile.sha256}\n".encode())
-    h.update(f"rrm_fast {__version__}".encode())
-    h.update(physics_digest().encode())
+    h.update(_profile_lines(profiles).encode())
+    h.update(_version_text(profiles).encode())
     return h.hexdigest()
 
 
-def physics_digest() -> str:
+def _profile_lines(profiles) -> str:
+    return "".join(f"{sp.set}/{sp.profile.name}:{sp.profile.sha256}\n" for sp in profiles)
+
+
+def _version_text(profiles) -> str:
+    """The version and the model's source digest (the areal model's too, for areal
+    profiles: a sweep of lines keeps its key when only the areal model changes)."""
+    text = f"rrm_fast {__version__}" + physics_digest()
+    if any(sp.areal for sp in profiles):
+        text += physics_digest(AREAL_SOURCES)
+    return text
+
+
+# What a checkpoint key mismatch names: each top-level section of the identity config,
+# the profiles' heights and the package (version and model source).
+HEIGHTS_SECTION, VERSION_SECTION = "profile heights", "rrm_fast version"
+
+
+def section_hashes(resolved: dict, profiles) -> dict:
+    """SHA-256 of each part of :func:`sweep_key`'s input, by name.
+
+    The top-level sections of the identity config (``model``, ``tire``, ``rubber``,
+    ``tread``, ``profiles``, ``sweep``, ``points``), the profiles' heights (their names
+    and checksums) and the rrm_fast version with its model source: stored in the
+    checkpoint's manifest and the result file, so a mismatch can say what changed.
+    """
+    def digest(text):
+        return hashlib.sha256(text.encode()).hexdigest()
+
+    out = {k: digest(yaml.safe_dump(v, sort_keys=True))
+           for k, v in identity_config(resolved).items()}
+    out[HEIGHTS_SECTION] = digest(_profile_lines(profiles))
+    out[VERSION_SECTION] = digest(_version_text(profiles))
+    return out
+
+
+def changed_sections(theirs, ours) -> list:
+    """The names of the sections whose hashes differ (in ``ours``' order, then theirs)."""
+    if not isinstance(theirs, dict) or not theirs or not ours:
+        return []
+    names = list(ours) + [k for k in theirs if k not in ours]
+    return [k for k in names if theirs.get(k) != ours.get(k)]
+
+
+def physics_digest(sources=PHYSICS_SOURCES) -> str:
     """SHA-256 of the model's source files: a development checkout changes the numbers
     without changing ``__version__``, and a checkpoint must not mix two kernels."""
     import rrm_fast
 
     h = hashlib.sha256()
     root = Path(rrm_fast.__file__).parent
-    for name in PHYSICS_SOURCES:
+    for name in sources:
         path = root / name
         if path.exists():
             h.update(path.read_bytes())
@@ -160,11 +206,61 @@ def check_writable(path: Path) -> None:
                           "choose another path with 'output:' or --output.")
 
 
-class CellResults:
-    """Result arrays over every cell, filled task by task (``done`` marks filled cells)."""
+def foreign_output(path: Path, key: str, sections: dict | None = None) -> str | None:
+    """Why the existing file ``path`` is not this sweep's own result; None if it is.
 
-    def __init__(self, n_cells: int, n_mu: int):
-        self.n_cells, self.n_mu = n_cells, n_mu
+    None when there is no file, or when its ``config_hash`` is ``key`` (the same config
+    rerun over its own output). Otherwise a clause naming the file and, when the file
+    holds section hashes, the sections that changed.
+    """
+    path = Path(path)
+    if not path.exists():
+        return None
+    try:
+        import netCDF4
+
+        with netCDF4.Dataset(path) as nc:
+            attrs = {k: nc.getncattr(k) for k in ("config_hash", "config_sections")
+                     if k in nc.ncattrs()}
+    except Exception:  # not a NetCDF file, unreadable: not a result of this sweep
+        return (f"the output {str(path)!r} exists and is not a sweep result (it cannot be "
+                "read as NetCDF)")
+    found = str(attrs.get("config_hash", ""))
+    if found == key:
+        return None
+    if not found:
+        return f"the output {str(path)!r} exists and is not a sweep result (no config_hash)"
+    try:
+        theirs = json.loads(str(attrs.get("config_sections", "{}")))
+    except ValueError:
+        theirs = {}
+    changed = changed_sections(theirs, sections or {})
+    return (f"the output {str(path)!r} exists and was written by another config ("
+            + (f"{', '.join(changed)} changed; " if changed else "")
+            + f"its config_hash {found[:12]}..., this sweep's {key[:12]}...)")
+
+
+def check_output(path: Path, key: str, sections: dict | None = None) -> None:
+    """Raise ConfigError if ``path`` exists and is not this sweep's result (see
+    :func:`foreign_output`); the caller skips it with ``overwrite`` or ``fresh``."""
+    why = foreign_output(path, key, sections)
+    if why is not None:
+        raise ConfigError(f"{why}: pass --overwrite (or overwrite=True) to replace it, or "
+                          "--fresh, or choose another output with --output.")
+
+
+class CellResults:
+    """Result arrays over every cell, filled task by task (``done`` marks filled cells).
+
+    With ``n_rows`` > 0 (a grid with areal profiles) also ``rows``: ``crr_row`` (cell,
+    row, mu) and ``load_row`` (cell, row), NaN where a profile has fewer rows.
+    """
+
+    def __init__(self, n_cells: int, n_mu: int, n_rows: int = 0):
+        self.n_cells, self.n_mu, self.n_rows = n_cells, n_mu, n_rows
+        self.rows = ({k: np.full((n_cells, n_rows, n_mu), np.nan) for k in ROW_MU_FLOATS}
+                     | {k: np.full((n_cells, n_rows), np.nan) for k in ROW_FLOATS}
+                     if n_rows else {})
         self.arrays = {k: np.full((n_cells, n_mu), np.nan) for k in MU_FLOATS}
         self.arrays["locked_steps"] = np.full((n_cells, n_mu), -1, dtype=np.int64)
         self.arrays["status"] = np.full((n_cells, n_mu), metadata.STATUS_FAILED,
@@ -181,6 +277,9 @@ class CellResults:
         cells = np.asarray(result["cells"], dtype=np.int64)
         for k, a in self.arrays.items():
             a[cells] = result[k]
+        for k, a in self.rows.items():
+            if k in result:  # a profile's rows; the rest stay NaN
+                a[cells, :result[k].shape[1]] = result[k]
         self.error[cells] = [str(e) for e in result["error"]]
         self.error_type[cells] = [str(e) for e in result.get("error_type", [""] * len(cells))]
         self.warning[cells] = [str(w) for w in result["warning"]]
@@ -332,6 +431,9 @@ class Checkpoint:
         The final NetCDF file; the shards live next to it.
     key : str
         :func:`sweep_key` of the sweep.
+    sections : dict, optional
+        :func:`section_hashes` of the sweep, kept in the manifest so that a later sweep
+        with another key can say which sections changed.
 
     Attributes
     ----------
@@ -343,16 +445,22 @@ class Checkpoint:
         wrote since (counted as soon as a shard is in place, for the resume message).
     """
 
-    def __init__(self, output: Path, key: str):
+    def __init__(self, output: Path, key: str, sections: dict | None = None):
         self.output = Path(output)
         self.dir = self.output.with_name(self.output.name + ".parts")
         self.key = key
+        self.sections = dict(sections or {})
         self.problems: list[str] = []
         self.saved_cells = 0
 
     @property
     def manifest(self) -> Path:
         return self.dir / "manifest.json"
+
+    @property
+    def has_results(self) -> bool:
+        """Whether the directory holds finished cells (shards) of some sweep."""
+        return self.dir.is_dir() and any(self.dir.glob("cells-*.npz"))
 
     def shard_path(self, cells) -> Path:
         """Where the shard of ``cells`` goes: its range and this sweep's key in the name."""
@@ -412,11 +520,15 @@ class Checkpoint:
             self.problems.append(f"the checkpoint's manifest.json was unreadable ({why}); "
                                  "rebuilt it from the shards, which carry this sweep's key")
         elif found != self.key:
+            changed = changed_sections(self._manifest_sections(), self.sections)
+            what = (f"{', '.join(changed)} changed; key {str(found)[:12]}..., this one "
+                    f"{self.key[:12]}..." if changed else
+                    f"key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
+                    "profiles or the rrm_fast version changed")
             raise ConfigError(
                 f"the checkpoint {str(self.dir)!r} was written by a different sweep "
-                f"(key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
-                "profiles or the rrm_fast version changed). Rerun with --fresh (or "
-                "fresh=True) to discard it, or choose another output."
+                f"({what}). Rerun with --fresh (or fresh=True) to discard it, or choose "
+                "another output."
             )
         for tmp in self.dir.glob(".tmp-*.npz"):  # a run killed while saving
             tmp.unlink(missing_ok=True)
@@ -435,10 +547,20 @@ class Checkpoint:
             return None, "it holds no key"
         return key, None
 
+    def _manifest_sections(self) -> dict:
+        """The manifest's section hashes ({} for a manifest written without them)."""
+        try:
+            data = json.loads(self.manifest.read_text())
+        except (OSError, ValueError):
+            return {}
+        sections = data.get("sections") if isinstance(data, dict) else None
+        return sections if isinstance(sections, dict) else {}
+
     def _write_manifest(self) -> None:
         self._atomic_write(self.manifest, json.dumps(
             {"key": self.key, "rrm_fast": __version__,
-             "created": datetime.datetime.now(datetime.timezone.utc).isoformat()}).encode())
+             "created": datetime.datetime.now(datetime.timezone.utc).isoformat(),
+             **({"sections": self.sections} if self.sections else {})}).encode())
 
     def _load(self, paths, n_cells=None, n_mu=None) -> list[dict]:
         shards = []
@@ -516,6 +638,9 @@ def _check_shard(shard: dict, key: str, n_cells=None, n_mu=None) -> None:
     for k in (*CELL_FLOATS, *CELL_INTS, "error", "warning"):
         if shard[k].shape != (n,):
             raise ValueError(f"{k} has the shape {shard[k].shape}")
+    for k in (*ROW_MU_FLOATS, *ROW_FLOATS):  # per-row results (sweeps from now on)
+        if k in shard and (shard[k].ndim < 2 or shard[k].shape[0] != n):
+            raise ValueError(f"{k} has the shape {shard[k].shape}")
 
 
 def remove_stale_temporaries(output: Path) -> list[Path]:
@@ -550,14 +675,36 @@ def _versions() -> str:
     return "; ".join(out)
 
 
+TEXTURE = ("mpd", "etd", "rsk", "rms_slope", "mpd_spacing")
+
+
 def _texture(sp) -> dict:
-    """ISO texture measures of a sweep profile, with a note where MPD is undefined."""
+    """ISO texture measures of a sweep profile, with a note where MPD is undefined.
+
+    At the entry's ``spacing`` (None: from the data). An areal strip's measures are the
+    means over its rows (rows where a measure is undefined left out), its note the first
+    row's that has one.
+    """
+    if not sp.areal:
+        return _line_texture(sp.profile, sp)
+    rows = [_line_texture(row, sp) for row in sp.profile.rows()]
+    out = {}
+    for k in TEXTURE:
+        values = np.array([t[k] for t in rows], dtype=float)
+        out[k] = float(values[np.isfinite(values)].mean()) if np.isfinite(values).any() \
+            else np.nan
+    notes = [t["texture_note"] for t in rows if t["texture_note"]]
+    out["texture_note"] = (f"{len(notes)} of its {len(rows)} rows: {notes[0]}" if notes
+                           else "")
+    return out
+
+
+def _line_texture(profile, sp) -> dict:
     from rrm_fast.profiles import texture_measures
 
-    nan = {"mpd": np.nan, "etd": np.nan, "rsk": np.nan, "rms_slope": np.nan,
-           "mpd_spacing": np.nan}
+    nan = dict.fromkeys(TEXTURE, np.nan)
     try:
-        t = texture_measures(sp.profile, spike_alpha=sp.spike_alpha)
+        t = texture_measures(profile, spacing=sp.spacing, spike_alpha=sp.spike_alpha)
     except RRMError as exc:  # too short for an ISO segment, flat, ...: say why
         return {**nan, "texture_note": f"texture measures undefined: {exc}"}
     note = ""
@@ -573,6 +720,17 @@ def _texture(sp) -> dict:
             "texture_note": note, "mpd_spacing": t.spacing}
 
 
+def _cleaning_counts(profile) -> dict:
+    """Points each cleaning step touched (an areal surface's from its report)."""
+    counts = getattr(profile, "cleaning_counts", None)
+    if counts is not None:
+        return counts
+    out = {}
+    for step in getattr(profile, "report", ()):
+        out[step.name] = out.get(step.name, 0) + int(step.touched)
+    return out
+
+
 def _coord_value(name, value):
     from rrm_fast.params import PARAMETERS
 
@@ -584,7 +742,7 @@ def _coord_value(name, value):
 
 
 def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, source: str,
-                  store_profiles: bool = True):
+                  store_profiles: bool = True, sections: dict | None = None):
     """The annotated Crr Dataset of a finished sweep.
 
     Parameters
@@ -598,7 +756,10 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     source : str
         The config file, for ``history``.
     store_profiles : bool
-        Store the cleaned heights ``z(profile, sample)``.
+        Store the cleaned heights ``z(profile, sample)`` (``z(profile, row, sample)``
+        when the grid has areal profiles).
+    sections : dict, optional
+        :func:`section_hashes`, stored (JSON) as ``config_sections``.
 
     Returns
     -------
@@ -623,6 +784,11 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     data["error"] = (dims, results.error.astype(str).reshape(shape))
     data["error_type"] = (dims, results.error_type.astype(str).reshape(shape))
     data["warning"] = (dims, results.warning.astype(str).reshape(shape))
+    rows = results.n_rows  # > 0: the grid has areal profiles
+    for k, a in results.rows.items():
+        tail = ((grid.n_mu,) if grid.mu is not None else ()) if k in ROW_MU_FLOATS else ()
+        data[k] = (dims + ("row",) + (("mu_loc",) if tail else ()),
+                   a.reshape(shape + (rows,) + tail))
 
     profiles = [sp.profile for sp in grid.profiles]
     coords = {"profile": ("profile", np.array([p.name for p in profiles], dtype=object))}
@@ -642,13 +808,13 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         coords[name] = ((), _coord_value(name, value))
 
     tex = [_texture(sp) for sp in grid.profiles]
-    for k in ("mpd", "etd", "rsk", "rms_slope", "mpd_spacing"):
+    for k in TEXTURE:
         data[k] = ("profile", np.array([t[k] for t in tex], dtype=float))
     from rrm_fast.profiles import CLEANING_STEPS
 
     # what the cleaning did to each measured profile (0 for synthetic ones)
     data["cleaning_touched"] = (("profile", "cleaning_step"), np.array(
-        [[getattr(p, "cleaning_counts", {}).get(step, 0) for step in CLEANING_STEPS]
+        [[_cleaning_counts(p).get(step, 0) for step in CLEANING_STEPS]
          for p in profiles], dtype=np.int64))
     coords["cleaning_step"] = ("cleaning_step", np.array(list(CLEANING_STEPS), dtype=object))
     data["texture_note"] = ("profile", np.array([t["texture_note"] for t in tex], dtype=object))
@@ -656,13 +822,23 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     data["dx"] = ("profile", np.array([p.dx for p in profiles]))
     data["length"] = ("profile", np.array([p.length for p in profiles]))
     data["sha256"] = ("profile", np.array([p.sha256 for p in profiles], dtype=object))
-    data["n_samples"] = ("profile", np.array([p.z.size for p in profiles], dtype=np.int64))
-    if store_profiles:
-        n = max(p.z.size for p in profiles)
-        z = np.full((len(profiles), n), np.nan)
-        for i, p in enumerate(profiles):
-            z[i, : p.z.size] = p.z
-        data["z"] = (("profile", "sample"), z)
+    data["n_samples"] = ("profile", np.array([sp.n_samples for sp in grid.profiles],
+                                             dtype=np.int64))
+    if rows:
+        data["n_rows"] = ("profile", np.array([sp.n_rows for sp in grid.profiles],
+                                              dtype=np.int64))
+        data["dy"] = ("profile", np.array([p.dy if sp.areal else np.nan
+                                           for sp, p in zip(grid.profiles, profiles)]))
+        coords["row"] = ("row", np.arange(rows))
+    if store_profiles:  # areal strips: (profile, row, sample), a line in row 0
+        n = max(sp.n_samples for sp in grid.profiles)
+        z = np.full((len(profiles), rows, n) if rows else (len(profiles), n), np.nan)
+        for i, sp in enumerate(grid.profiles):
+            if rows:
+                z[i, :sp.n_rows, :sp.n_samples] = np.atleast_2d(sp.profile.z)
+            else:
+                z[i, :sp.n_samples] = sp.profile.z
+        data["z"] = (("profile", "row", "sample") if rows else ("profile", "sample"), z)
 
     now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     ds = xr.Dataset(data, coords=coords, attrs={
@@ -675,11 +851,21 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         "dependency_versions": _versions(),
         "config": yaml.safe_dump(resolved, sort_keys=False),
         "config_hash": key,
+        "config_sections": json.dumps(sections or {}, sort_keys=True),
         "profile_checksums": "; ".join(f"{p.name} {p.sha256}" for p in profiles),
+        # the rubber model (preset, Prony arms at T_ref, shift law): what C and tau mean
+        **grid.rubber_attrs,
     })
     metadata.annotate(ds, with_failed=True)
     for k in ("locked_steps", "half_slots", "n_avg"):
         ds[k].attrs["comment"] = "-1 where the cell failed"
+    for k in results.rows:
+        ds[k].attrs["comment"] = (
+            "NaN where the profile has no such row (row >= n_rows: profiles have "
+            "different numbers of rows) and where the cell failed; a line (1-D profile) "
+            "is one row, row 0: all of crr and its mean load")
+    if rows and "z" in ds:
+        ds["z"].attrs["comment"] = "NaN-padded along row and sample; a line is row 0"
     for name, value in grid.fixed.items():
         if value is None:
             ds[name].attrs["comment"] = "NaN: not given; the model computes it (see MODEL.md)"
@@ -743,10 +929,11 @@ def to_csv(ds, path) -> Path:
     pathlib.Path
     """
     path = Path(path)
-    # one row per cell and mu_loc: the heights and the cleaning table stay in the NetCDF
+    # one row per cell and mu_loc: the heights, the cleaning table and the per-row
+    # results of areal profiles stay in the NetCDF
     keep = [v for v in ds.data_vars
-            if "sample" not in ds[v].dims and "cleaning_step" not in ds[v].dims]
-    drop = [c for c in ds.coords if ds[c].ndim == 0 or c == "cleaning_step"]
+            if not {"sample", "cleaning_step", "row"} & set(ds[v].dims)]
+    drop = [c for c in ds.coords if ds[c].ndim == 0 or c in ("cleaning_step", "row")]
     frame = ds[keep].drop_vars(drop, errors="ignore").to_dataframe()
     for c in ds.coords:
         if ds[c].ndim == 0:

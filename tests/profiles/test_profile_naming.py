@@ -30,7 +30,8 @@ def test_rendering_in_each_interface():
     with naming.interface("config"):
         assert naming.setting("despike", False) == "despike: false"
         assert naming.use("spike_alpha", 6.0) == "set spike_alpha: 6"
-        assert naming.setting("spacing", 1e-3) == "spacing=0.001"  # not a config key
+        assert naming.setting("spacing", 1e-3) == "spacing: 0.001"  # a profile entry's key
+        assert naming.setting("max_segment_spikes", 0.1) == "max_segment_spikes=0.1"
     assert naming.current() == "python"
     with pytest.raises(ValueError):
         with naming.interface("fortran"):

@@ -269,8 +269,11 @@ def test_dry_run_of_a_million_cells_answers_in_seconds(small_config, write_confi
 # --- the vectorised planning equals the per-cell checks ----------------------------------
 
 def scalar_costs(grid):
-    """The plan of each cell by rrm_fast.model.plan_cell alone (the old per-cell loop)."""
+    """The plan of each cell by rrm_fast.model.plan_cell alone (the old per-cell loop),
+    the rubber shifted to the cell's temperature first, as model.prepare does."""
     import warnings
+
+    from rrm_fast.model import RUBBER_KEYS, shifted_rubber
 
     costs = np.zeros(grid.n_cells)
     kinds = [""] * grid.n_cells
@@ -281,14 +284,19 @@ def scalar_costs(grid):
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                window, _, _ = plan_cell(prof.z.size, prof.dx, params)
+                taus = ()
+                if any(params.get(k) is not None for k in RUBBER_KEYS):
+                    params["C"], arms, _, _ = shifted_rubber(
+                        params["C"], *(params.get(k) for k in RUBBER_KEYS))
+                    taus = [t for _, t in arms]
+                window, _, _ = plan_cell(prof.z.size, prof.dx, params, taus=taus)
             costs[i] = float(window.n_steps(prof.z.size)) * window.n_slots
         except RRMError as exc:
             kinds[i] = type(exc).__name__
     return costs, kinds
 
 
-@pytest.mark.parametrize("case", ["axes", "grooves", "points", "contact"])
+@pytest.mark.parametrize("case", ["axes", "grooves", "points", "contact", "rubber"])
 def test_vectorised_plan_equals_plan_cell(small_config, tmp_path, case):
     c = copy.deepcopy(small_config)
     if case == "axes":  # some cells too short (C V / K), some fine
@@ -301,6 +309,10 @@ def test_vectorised_plan_equals_plan_cell(small_config, tmp_path, case):
         c["sweep"] = {"mu_loc": [0.0]}
         c["points"] = [{"K": 2e8, "load": 50.0, "C": 0.0}, {"K": 3e8, "load": 1e5, "C": 1e4},
                        {"K": 3e8, "load": 130.0, "C": 1e7}]
+    elif case == "rubber":  # C and the arms shifted by a_T: cold and fast is too short
+        c["rubber"] = {"preset": "generic_tread", "C": 1.0e5}
+        c["sweep"] = {"temperature": [263.15, 273.15, 293.15, 313.15], "speed": [1.0, 30.0],
+                      "mu_loc": [0.0]}
     else:
         c["sweep"] = {"contact_length": [2e-4, 5e-3, 0.05, 0.5], "radius": [0.01, 0.3]}
     import rrm_fast.sweep as sweep

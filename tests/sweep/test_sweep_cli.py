@@ -289,9 +289,23 @@ def check_max_cells(flag, cli):
     assert not cli.output.exists()
 
 
+def check_overwrite(flag, cli):
+    """An output written by another config is refused, and replaced with --overwrite."""
+    cli.ok("--quiet")
+    changed = yaml.safe_load(cli.config.read_text())
+    changed["rubber"]["C"] = 2e4
+    changed["sweep"].pop("C")
+    cli.config.write_text(yaml.safe_dump(changed, sort_keys=False))
+    assert_in(cli.refused(), str(cli.output), "written by another config",
+              "rubber, sweep changed", "--overwrite")
+    cli.ok(flag, "--quiet")
+    assert xr.open_dataset(cli.output).crr.size == 6 * 3
+
+
 CHECKS = {"help": check_help, "version": check_version, "output": check_output,
           "scheduler": check_scheduler, "workers": check_workers,
           "connect_timeout": check_connect_timeout, "fresh": check_fresh,
+          "overwrite": check_overwrite,
           "dry_run": check_dry_run, "csv": check_csv, "no_profiles": check_no_profiles,
           "quiet": check_quiet, "max_cells": check_max_cells}
 
