@@ -21,7 +21,7 @@ from .params import check
 from .rubber import RUBBERS
 
 __all__ = ["SelfHeating", "Balance", "check_self_heating", "solve_balance",
-           "simulate_self_heating"]
+           "heat_balance", "not_converged_message", "simulate_self_heating"]
 
 
 @dataclass(frozen=True)
@@ -45,6 +45,7 @@ class SelfHeating:
 
 
 EXAMPLE = 'self_heating={"h_c": 2.0} (h_c [W K-1]; optional "tol" [K], "max_iter")'
+MAX_ITER = 1000  # most simulations one balance may run (max_iter)
 
 
 def check_self_heating(spec) -> SelfHeating:
@@ -74,9 +75,9 @@ def check_self_heating(spec) -> SelfHeating:
                              "(default 0.01).")
     max_iter = spec.get("max_iter", SelfHeating.max_iter)
     if (isinstance(max_iter, bool) or not isinstance(max_iter, numbers.Integral)
-            or not 1 <= max_iter <= 1000):
+            or not 1 <= max_iter <= MAX_ITER):
         raise ParameterError(f'self_heating["max_iter"] = {max_iter!r}: give a whole number '
-                             "of simulations from 1 to 1000 (default 20).")
+                             f"of simulations from 1 to {MAX_ITER} (default 20).")
     return SelfHeating(float(h_c), float(tol), int(max_iter))
 
 
@@ -191,13 +192,65 @@ def _has_shift_law(params) -> bool:
             or getattr(rubber, "shift", None) is not None)
 
 
+def heat_balance(prepare_at: Callable, spec: SelfHeating, ambient: float,
+                 run: Callable) -> Balance:
+    """The steady tread temperature of one cell: :func:`solve_balance` over simulations.
+
+    MODEL.md "Self-heating": P(T) = crr_dissipation(T) W V, each evaluation a simulation
+    at T with the ambient state's warm-up. What :func:`simulate_self_heating` and the
+    sweep (``rrm_fast.sweep.grid.compute_cells``) run; they differ only in how a setup
+    is made and run (the sweep reuses step 1 and records warnings itself). Does not warn:
+    the caller reports a Balance that did not converge (:func:`not_converged_message`).
+
+    Parameters
+    ----------
+    prepare_at : callable
+        ``prepare_at(T) -> rrm_fast.model.Setup``: the cell with the rubber at T [K].
+    spec : SelfHeating
+    ambient : float
+        T_a [K].
+    run : callable
+        ``run(setup) -> rrm_fast.model.Result``, with the energy audit.
+
+    Returns
+    -------
+    Balance
+        Its ``payload`` is ``(setup, result)`` of the temperature returned.
+    """
+    base = prepare_at(ambient)
+    if base.mu.size != 1:
+        raise ParameterError(
+            f"mu_loc = {list(base.mu)!r}: self_heating balances the dissipation of one mu_loc "
+            "value (the temperature depends on it): give one value, or call simulate once "
+            "per value.")
+    load, speed, n_warm = base.load, base.params["speed"], base.n_warm
+
+    def power(T):
+        setup = base if T == ambient else prepare_at(T)
+        if setup.n_warm < n_warm:  # the ambient warm-up throughout: Crr(T) continuous
+            setup = replace(setup, n_warm=n_warm)
+        result = run(setup)
+        return float(result.crr_dissipation[0]) * load * speed, (setup, result)
+
+    return solve_balance(power, ambient, spec.h_c, spec.tol, spec.max_iter)
+
+
+def not_converged_message(balance: Balance, spec: SelfHeating) -> str:
+    """The warning for a :class:`Balance` that missed its tolerance."""
+    return (f"self_heating did not converge: after {balance.iterations} simulations the "
+            f"balance misses by {balance.residual:.3g} K (tol {spec.tol:g} K) at T = "
+            f"{balance.temperature:.6g} K"
+            + (" (crr_dissipation is NaN: wedge-locked)" if math.isnan(balance.residual)
+               else "; raise max_iter or tol") + ". The result is that temperature's.")
+
+
 def simulate_self_heating(z, dx, self_heating, *, timeseries=False, audit=True,
                           temperature=None, **params):
     """``simulate(z, dx, self_heating=..., temperature=T_a, **params)`` (1-D ``z``).
 
-    Each evaluation of the balance prepares and runs the model at a temperature T, with
-    the ambient state's warm-up (MODEL.md "Self-heating"); the Dataset is that of the T
-    returned, with the balance's attributes added.
+    Each evaluation of the balance (:func:`heat_balance`) prepares and runs the model at
+    a temperature T, with the ambient state's warm-up (MODEL.md "Self-heating"); the
+    Dataset is that of the T returned, with the balance's attributes added.
     """
     from .model import prepare, run, to_dataset
 
@@ -211,30 +264,10 @@ def simulate_self_heating(z, dx, self_heating, *, timeseries=False, audit=True,
         raise ParameterError("self_heating balances the dissipated power crr_dissipation W V: "
                              "it needs the energy audit, leave audit=True.")
     ambient = check("temperature", temperature)
-    base = prepare(z, dx, temperature=ambient, **params)
-    if base.mu.size != 1:
-        raise ParameterError(
-            f"mu_loc = {list(base.mu)!r}: self_heating balances the dissipation of one mu_loc "
-            "value (the temperature depends on it): give one value, or call simulate once "
-            "per value.")
-    load, speed, n_warm = base.load, base.params["speed"], base.n_warm
-
-    def power(T):
-        setup = base if T == ambient else prepare(z, dx, temperature=T, **params)
-        if setup.n_warm < n_warm:  # the ambient warm-up throughout: Crr(T) continuous
-            setup = replace(setup, n_warm=n_warm)
-        result = run(setup, keep_steps=timeseries)
-        return float(result.crr_dissipation[0]) * load * speed, (setup, result)
-
-    balance = solve_balance(power, ambient, spec.h_c, spec.tol, spec.max_iter)
+    balance = heat_balance(lambda T: prepare(z, dx, temperature=T, **params), spec, ambient,
+                           lambda setup: run(setup, keep_steps=timeseries))
     if not balance.converged:
-        warnings.warn(
-            f"self_heating did not converge: after {balance.iterations} simulations the "
-            f"balance misses by {balance.residual:.3g} K (tol {spec.tol:g} K) at T = "
-            f"{balance.temperature:.6g} K"
-            + (" (crr_dissipation is NaN: wedge-locked)" if math.isnan(balance.residual)
-               else "; raise max_iter or tol") + ". The result is that temperature's.",
-            RRMWarning, stacklevel=3)
+        warnings.warn(not_converged_message(balance, spec), RRMWarning, stacklevel=3)
     setup, result = balance.payload
     attrs = dict(setup.params, **setup.rubber_attrs)
     attrs.update(ambient_temperature=ambient, self_heating_h_c=spec.h_c,

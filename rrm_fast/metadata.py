@@ -58,6 +58,14 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "n_rows": ("1", "number of tread rows (1 for a line)"),
     "row_width": ("m", "width of one tread row, width / n_rows"),
     "dy": ("m", "row spacing of an areal strip across travel (NaN for a line)"),
+    # self-heating sweeps (rubber.self_heating; rrm_fast.heating, MODEL.md "Self-heating")
+    "tread_temperature": ("K", "steady tread temperature T where the dissipated power "
+                               "equals h_c (T - T_ambient)"),
+    "self_heating_power": ("W", "power dissipated in the tread at that temperature, "
+                                "crr_dissipation W V"),
+    "self_heating_residual": ("K", "miss of the heat balance, T - T_ambient - P / h_c"),
+    "self_heating_iterations": ("1", "simulations the heat balance ran"),
+    "self_heating_converged": ("1", "1 if the heat balance met its tolerance, 0 if not"),
 }
 # The model parameters as coordinates: units and long names from the registry.
 VARIABLES.update({name: (p.unit or "", p.long_name) for name, p in PARAMETERS.items()})

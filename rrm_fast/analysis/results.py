@@ -313,7 +313,8 @@ def simulate_cell(ds, profile, sel: dict | None = None, *, timeseries=False, **o
     timeseries : bool
         Return the per-step series too.
     **overrides
-        Parameters to change (e.g. ``mu_loc=0.0``).
+        Parameters to change (e.g. ``mu_loc=0.0``; ``self_heating=None`` runs a
+        self-heating sweep's cell at its ambient temperature).
 
     Returns
     -------
@@ -323,8 +324,20 @@ def simulate_cell(ds, profile, sel: dict | None = None, *, timeseries=False, **o
     from ..model import simulate
 
     z, dx = profile_heights(ds, profile)
-    kwargs = cell_parameters(ds, sel, **overrides)
+    # a self-heating sweep's cell solves its balance again (self_heating=None: ambient)
+    kwargs = {**_heating_parameters(ds), **cell_parameters(ds, sel, **overrides)}
     return simulate(z, dx, timeseries=timeseries, **kwargs)
+
+
+def _heating_parameters(ds) -> dict:
+    """``{"self_heating": {h_c, tol, max_iter}}`` of a self-heating sweep result (its
+    attributes ``self_heating_h_c``, ``_tol``, ``_max_iter``), else {}."""
+    attrs = ds.attrs
+    if "self_heating_h_c" not in attrs:
+        return {}
+    return {"self_heating": {"h_c": float(attrs["self_heating_h_c"]),
+                             "tol": float(attrs["self_heating_tol"]),
+                             "max_iter": int(attrs["self_heating_max_iter"])}}
 
 
 def sem_variable(ds, var="crr", *, required=False):

@@ -198,6 +198,55 @@ class ArrheniusLaw(_Strict):
         return _law_value(value, "arrhenius", info.field_name)
 
 
+class SelfHeatingSpec(_Strict):
+    """``rubber.self_heating``: the lumped heat balance P(T) = h_c (T - T_a) of MODEL.md
+    "Self-heating" (:mod:`rrm_fast.heating`), solved in every cell; absent: off.
+
+    ``h_c`` [W K-1] > 0 and finite (a number or a string with units, ``"2 W/K"``);
+    ``tol`` [K] > 0; ``max_iter`` simulations, 1 to :data:`rrm_fast.heating.MAX_ITER`.
+    """
+
+    h_c: Any
+    tol: Any = 0.01
+    max_iter: Any = 20
+
+    @field_validator("h_c", "tol", mode="before")
+    @classmethod
+    def _positive(cls, value, info: ValidationInfo):
+        where = f"rubber.self_heating.{info.field_name}"
+        unit, example = (("W K-1", '2.0 or "2 W/K"') if info.field_name == "h_c"
+                         else ("K", "0.01"))
+        if isinstance(value, str):
+            _short(value, where)
+            value = quantity(value, unit, where, info.field_name)
+        number = math.nan
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            number = float(value) if abs(value) < 1e300 else math.inf  # a huge int too
+        if not math.isfinite(number) or number <= 0.0:
+            raise ValueError(
+                f"{where} = {excerpt(value)}: give a finite number > 0 [{unit}], e.g. {example}"
+                + (" (the heat the tread gives off per kelvin above ambient; for an "
+                   "isothermal tread leave rubber.self_heating out)." if info.field_name
+                   == "h_c" else "."))
+        return number
+
+    @field_validator("max_iter", mode="before")
+    @classmethod
+    def _max_iter(cls, value):
+        from rrm_fast.heating import MAX_ITER
+
+        if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_ITER:
+            raise ValueError(f"rubber.self_heating.max_iter = {excerpt(value)}: give a whole "
+                             f"number of simulations from 1 to {MAX_ITER} (default 20).")
+        return value
+
+    def spec(self):
+        """The :class:`rrm_fast.heating.SelfHeating` of these keys."""
+        from rrm_fast.heating import check_self_heating
+
+        return check_self_heating(self.model_dump())
+
+
 def _arm_value(value, unit: str, where: str) -> float:
     if isinstance(value, str):
         _short(value, where)
@@ -213,7 +262,9 @@ class _RubberSection(_Section):
     ``preset`` names a compound of :data:`rrm_fast.RUBBERS` that fills K, C, the arms and
     the shift law where the section does not give them; ``prony`` (inline [K_i, tau_i]
     pairs) or ``prony_file`` (a Prony table, :meth:`rrm_fast.Rubber.from_table`) give the
-    Maxwell arms; ``wlf`` or ``arrhenius`` the shift law that ``temperature`` needs.
+    Maxwell arms; ``wlf`` or ``arrhenius`` the shift law that ``temperature`` needs;
+    ``self_heating`` (:class:`SelfHeatingSpec`) makes ``temperature`` the ambient one and
+    solves each cell's steady tread temperature.
     """
 
     preset: str | None = None
@@ -221,6 +272,7 @@ class _RubberSection(_Section):
     prony_file: str | None = None
     wlf: WLFLaw | None = None
     arrhenius: ArrheniusLaw | None = None
+    self_heating: SelfHeatingSpec | None = None
 
     @field_validator("preset", mode="before")
     @classmethod
@@ -764,6 +816,7 @@ class SweepConfig(_Strict):
                     f"({name}: ... [{p.unit}]) or vary it under sweep:."
                 )
         self._check_temperature()
+        self._check_self_heating()
 
     def _check_temperature(self):
         """A temperature needs a shift law, and every value one where the law holds."""
@@ -793,6 +846,41 @@ class SweepConfig(_Strict):
                 shift_factor(law, value)
             except ParameterError as exc:
                 raise ValueError(f"{where}: {exc}") from None
+
+    def _check_self_heating(self):
+        """``rubber.self_heating`` needs a shift law, an ambient temperature, one mu_loc
+        value per cell and 1-D profiles (MODEL.md "Self-heating")."""
+        if self.rubber.self_heating is None:
+            return
+        where = "rubber.self_heating"
+        if self.rubber.shift_law() is None:
+            raise ValueError(
+                f"{where} needs a shift law (the tread temperature moves the rubber only "
+                "through a_T): give rubber.wlf: {C1, C2, T_ref} or rubber.arrhenius: "
+                "{E_a, T_ref}, or a rubber.preset that has one (generic_tread).")
+        if (self.rubber.temperature is None and "temperature" not in self._axes
+                and not (self._points and "temperature" in self._points)):
+            raise ValueError(
+                f"{where} needs the ambient temperature: give rubber.temperature (e.g. "
+                "\"20 degC\"), or vary temperature under sweep: or in points:.")
+        mu = self._axes.get("mu_loc", ())
+        if len(mu) > 1:
+            raise ValueError(
+                f"sweep.mu_loc has {len(mu)} values, but {where} balances the dissipation "
+                "of one mu_loc value per cell (the tread temperature depends on it): give "
+                "one value (model.mu_loc), a mu_loc column in points: (one value per "
+                "point), or one config per value.")
+        areal = [f"profiles[{i}]" for i, e in enumerate(self.profiles) if e.areal]
+        if areal:
+            raise ValueError(
+                f"{where}: {areal[0]} is an areal surface, and the areal model takes the "
+                "Kelvin-Voigt rubber (K, C) only, without temperature: use 1-D profiles "
+                f"(surrogate, file, files) with {where}, or drop it.")
+
+    def heating(self):
+        """The :class:`rrm_fast.heating.SelfHeating` of ``rubber.self_heating``, or None
+        (off, the default)."""
+        return None if self.rubber.self_heating is None else self.rubber.self_heating.spec()
 
     # ------------------------------------------------------------------ derived views
     @property
@@ -892,7 +980,8 @@ class SweepConfig(_Strict):
 
     def rubber_attrs(self) -> dict:
         """Attributes of a result describing the rubber model (:meth:`rrm_fast.Rubber.
-        describe`, without K and C, which are coordinates); {} without a rubber model."""
+        describe`, without K and C, which are coordinates), and ``self_heating_h_c``,
+        ``_tol``, ``_max_iter`` with self-heating; {} without a rubber model."""
         from rrm_fast.rubber import RUBBERS, Rubber
 
         r = self.rubber
@@ -915,6 +1004,10 @@ class SweepConfig(_Strict):
                and not (isinstance(v, list) and not v)}  # NetCDF has no empty attributes
         if r.prony_file is not None:
             out["rubber_source"] = str(self.path(r.prony_file))
+        heat = self.heating()
+        if heat is not None:  # as rrm_fast.simulate names them
+            out.update(self_heating_h_c=heat.h_c, self_heating_tol=heat.tol,
+                       self_heating_max_iter=heat.max_iter)
         return out
 
     def fixed(self) -> dict[str, Any]:
@@ -927,8 +1020,8 @@ class SweepConfig(_Strict):
         """The config with every value in SI, axes expanded: what the result records."""
         out = self.model_dump(mode="json", exclude={"sweep", "points", "profiles"})
         rubber = out["rubber"]
-        for k in RUBBER_MODEL_KEYS:  # a Kelvin-Voigt config resolves as before
-            if rubber[k] is None:
+        for k in RUBBER_MODEL_KEYS + ("self_heating",):  # a Kelvin-Voigt config (and
+            if rubber[k] is None:  # one without self-heating) resolves as before
                 del rubber[k]
         if "prony_file" in rubber:  # the arms it holds, in SI (as points: a CSV's rows)
             del rubber["prony_file"]

@@ -141,7 +141,9 @@ class Plan:
             f"profiles: {', '.join(sp.profile.name for sp in g.profiles)}",
             f"tasks: {len(tasks)} (about {self.target / self.throughput:.2g} s of compute each)",
             f"work: {total:.3g} element-steps (time steps x window slots"
-            + (" x tread rows" if g.n_rows else "") + ", from prepare())",
+            + (" x tread rows" if g.n_rows else "")
+            + (f" x {g.runs_per_cell:g} simulations per cell for the self-heating balance, "
+               "an estimate" if g.self_heating is not None else "") + ", from prepare())",
             f"estimated run time: {self.estimated_seconds():.3g} s of compute on {w} "
             f"worker(s){src} at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
             "a few seconds of cluster start-up",
@@ -313,7 +315,8 @@ def _probe(grid, costs, invalid):
     """Element-steps per second of this machine, timing one cell.
 
     The cell is the largest one under PROBE_COST element-steps (about 10 ms), so that
-    per-call overheads do not dominate and the probe stays short.
+    per-call overheads do not dominate and the probe stays short. It times one
+    simulation (a self-heating cell counts ``grid.runs_per_cell`` of them).
     """
     if not (costs > 0).any():
         return THROUGHPUT, False
@@ -342,7 +345,7 @@ def _probe(grid, costs, invalid):
         seconds = min(seconds, time.perf_counter() - t0)
     if seconds <= 0:
         return THROUGHPUT, False
-    return costs[cell] / seconds, True
+    return costs[cell] / grid.runs_per_cell / seconds, True
 
 
 def _progress(total, quiet, restored):
@@ -453,7 +456,7 @@ def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress
         for t in sorted(tasks, key=lambda t: -t.cost):
             prof = g.profiles[t.profile].profile
             pending[pool.submit(compute_cells, prof.z, prof.dx, g.cell_params(t.cells),
-                                t.cells)] = t
+                                t.cells, g.self_heating)] = t
         while pending:
             done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -492,7 +495,8 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         t0 = time.perf_counter()
         for t in tasks:
             prof = g.profiles[t.profile].profile
-            on_result(compute_cells(prof.z, prof.dx, g.cell_params(t.cells), t.cells))
+            on_result(compute_cells(prof.z, prof.dx, g.cell_params(t.cells), t.cells,
+                                    g.self_heating))
             if progress is not None:
                 progress.update(1)
         return 1, time.perf_counter() - t0
@@ -554,7 +558,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                     sends[t.task_id] += 1
                     fut = client.submit(
                         compute_cells, h, g.profiles[t.profile].profile.dx,
-                        g.cell_params(t.cells), t.cells, pure=False,
+                        g.cell_params(t.cells), t.cells, g.self_heating, pure=False,
                         key=f"rrm-{p.key[:8]}-{run}-{int(t.cells[0])}-{sends[t.task_id]}")
                     pending[fut] = t
 
@@ -702,7 +706,8 @@ def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     if not (fresh or overwrite or checkpoint.has_results):  # (a checkpoint checks its key)
         store.check_output(p.output, p.key, p.sections)
     shards = checkpoint.open(fresh=fresh, n_cells=g.n_cells, n_mu=g.n_mu)
-    results = store.CellResults(g.n_cells, g.n_mu, g.n_rows)
+    results = store.CellResults(g.n_cells, g.n_mu, g.n_rows,
+                                heating=g.self_heating is not None)
     for shard in shards:
         results.fill(shard)
     problems = list(checkpoint.problems)

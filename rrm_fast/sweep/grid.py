@@ -53,6 +53,15 @@ COUPLED_COST = 10.0
 ROW_MU_FLOATS = ("crr_row",)
 ROW_FLOATS = ("load_row",)
 
+# Per-cell results of a self-heating sweep (rubber.self_heating; rrm_fast.heating): the
+# tread temperature found [K], its dissipated power [W] and balance residual [K]; the
+# simulations run and whether the balance met its tolerance (1, 0; -1 where it failed).
+HEATING_FLOATS = ("tread_temperature", "self_heating_power", "self_heating_residual")
+HEATING_INTS = ("self_heating_iterations", "self_heating_converged")
+# Simulations the plan counts for one self-heating cell: the balance runs 2-7 on the WS
+# cone with the generic tread for h_c 100..0.1 W/K (NOTES.md, "Self-heating in sweeps").
+HEATING_RUNS = 5.0
+
 # What step 1 depends on (besides dx): rrm_fast.model.window_key.
 WINDOW_PARAMS = ("radius", "width", "load", "K", "K_static", "geometry", "contact_length")
 PLAN_CHUNK = 1 << 18  # cells per numpy pass of estimate_costs (bounds its temporaries)
@@ -146,6 +155,8 @@ class Grid:
         for the Kelvin-Voigt rubber.
     rubber_attrs : dict
         The result's attributes describing that rubber (:meth:`SweepConfig.rubber_attrs`).
+    self_heating : rrm_fast.heating.SelfHeating or None
+        The heat balance every cell solves (``rubber.self_heating``); None: off.
     """
 
     profiles: list
@@ -154,6 +165,12 @@ class Grid:
     fixed: dict
     rubber: dict = dataclasses.field(default_factory=dict)
     rubber_attrs: dict = dataclasses.field(default_factory=dict)
+    self_heating: object = None
+
+    @property
+    def runs_per_cell(self) -> float:
+        """Simulations the plan counts per cell: :data:`HEATING_RUNS` with self-heating."""
+        return 1.0 if self.self_heating is None else HEATING_RUNS
 
     @property
     def dims(self) -> tuple:
@@ -375,7 +392,8 @@ def build_grid(config, profiles) -> Grid:
     if fixed.get("temperature", 0.0) is None:  # not an input: no coordinate, no keyword
         del fixed["temperature"]
     return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=fixed,
-                rubber=config.rubber_kwargs(), rubber_attrs=config.rubber_attrs())
+                rubber=config.rubber_kwargs(), rubber_attrs=config.rubber_attrs(),
+                self_heating=config.heating())
 
 
 class Rejected:
@@ -474,7 +492,9 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
     """Element-steps (steps x window slots x rows) of every cell, without running it.
 
     An areal profile's cell costs its rows times a line's, and :data:`COUPLED_COST` times
-    more with a shear layer (G > 0, more than one row).
+    more with a shear layer (G > 0, more than one row). A self-heating cell costs
+    :data:`HEATING_RUNS` simulations (:attr:`Grid.runs_per_cell`), planned at its ambient
+    temperature (every evaluation of the balance keeps the ambient warm-up).
 
     Step 1 (:func:`rrm_fast.model.window_for`) runs once per distinct window, over the
     sub-grid of the profiles and the axes that hold a window parameter; the other checks
@@ -582,7 +602,7 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
             kind[first + start:first + stop] = code
             rows = sp.n_rows * np.where((col("G") > 0.0) & (sp.n_rows > 1), COUPLED_COST, 1.0)
             costs[first + start:first + stop] = np.where(
-                ok, n_steps.astype(np.float64) * n_slots * rows, 0.0)
+                ok, n_steps.astype(np.float64) * n_slots * rows * grid.runs_per_cell, 0.0)
     return costs, Rejected(grid, kind)
 
 
@@ -664,7 +684,7 @@ def run_cell(setup):
     return run_areal(setup) if isinstance(setup, ArealSetup) else run(setup)
 
 
-def compute_cells(z, dx, params_list, cells) -> dict:
+def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
     """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
     Parameters
@@ -677,6 +697,10 @@ def compute_cells(z, dx, params_list, cells) -> dict:
         The compute keywords of each cell (``mu_loc`` a list).
     cells : numpy.ndarray of int
         The flat indices of the cells, returned with the results.
+    self_heating : rrm_fast.heating.SelfHeating or dict, optional
+        Solve each cell's steady tread temperature (:func:`rrm_fast.heating.heat_balance`,
+        what ``rrm_fast.simulate(..., self_heating=...)`` runs), the cell's
+        ``temperature`` being the ambient one; the cells then run one by one.
 
     Returns
     -------
@@ -689,7 +713,11 @@ def compute_cells(z, dx, params_list, cells) -> dict:
         class name) over cells; ``warning`` (text of the
         first RRMWarning per cell); ``seconds`` (compute time of the task [s]),
         ``started``, ``finished`` (wall clock [s]) and ``worker`` (host:pid), from which
-        the client measures the scheduling gaps between a worker's tasks.
+        the client measures the scheduling gaps between a worker's tasks. With
+        ``self_heating`` also ``tread_temperature`` [K], ``self_heating_power`` [W],
+        ``self_heating_residual`` [K], ``self_heating_iterations`` and
+        ``self_heating_converged`` over cells; a balance that did not converge is the
+        cell's ``warning``, before any other.
         A cell that raises has status failed (2), NaN floats, -1 integers.
     """
     import os
@@ -697,6 +725,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     import time
 
     from rrm_fast.areal import areal_steps, reduce_areal_steps
+    from rrm_fast.heating import check_self_heating
     from rrm_fast.model import batch_groups, batch_steps, reduce_steps, window_key
 
     started = time.time()
@@ -712,15 +741,33 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     n_rows = int(np.shape(z)[0]) if areal else 1  # a line is one row
     out.update({k: np.full((n, n_rows, n_mu), np.nan) for k in ROW_MU_FLOATS})
     out.update({k: np.full((n, n_rows), np.nan) for k in ROW_FLOATS})
+    heat = None if self_heating is None else check_self_heating(self_heating)
+    if heat is not None:
+        out.update({k: np.full(n, np.nan) for k in HEATING_FLOATS})
+        out.update({k: np.full(n, -1, dtype=np.int64) for k in HEATING_INTS})
     errors, kinds, warns = [""] * n, [""] * n, [""] * n
 
     def failed(i, exc):  # any failure is the cell's, recorded, never fatal
         err = CellError.of(exc)
         errors[i], kinds[i] = str(err), err.kind
 
+    def record(i, r, steps, setup):  # a cell's reduced Result into the task's arrays
+        for k in MU_FLOATS + ("locked_steps", "status"):
+            out[k][i] = getattr(r, k)
+        for k in CELL_FLOATS + CELL_INTS:
+            out[k][i] = getattr(r, k)
+        if areal:
+            out["crr_row"][i], out["load_row"][i] = r.crr_row, r.load_row
+        else:  # the line's one row: all of Crr and the mean load (as the areal kernel)
+            out["crr_row"][i, 0] = r.crr
+            out["load_row"][i, 0] = float(np.mean(steps["load"][setup.n_warm:]))
+
     windows = {}  # cells of a task often share step 1
     setups = {}
     for i, params in enumerate(params_list):
+        if heat is not None:
+            _heat_cell(z, dx, params, heat, windows, i, out, record, failed, warns)
+            continue
         try:
             with _WARNINGS, warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
@@ -758,15 +805,7 @@ def compute_cells(z, dx, params_list, cells) -> dict:
             except Exception as exc:
                 failed(i, exc)
                 continue
-            for k in MU_FLOATS + ("locked_steps", "status"):
-                out[k][i] = getattr(r, k)
-            for k in CELL_FLOATS + CELL_INTS:
-                out[k][i] = getattr(r, k)
-            if areal:
-                out["crr_row"][i], out["load_row"][i] = r.crr_row, r.load_row
-            else:  # the line's one row: all of Crr and the mean load (as the areal kernel)
-                out["crr_row"][i, 0] = r.crr
-                out["load_row"][i, 0] = float(np.mean(st["load"][setups[i].n_warm:]))
+            record(i, r, st, setups[i])
     out["error"] = np.array(errors, dtype=str)
     out["error_type"] = np.array(kinds, dtype=str)
     out["warning"] = np.array(warns, dtype=str)
@@ -775,6 +814,54 @@ def compute_cells(z, dx, params_list, cells) -> dict:
     out["started"], out["finished"] = np.array(started), np.array(time.time())
     out["worker"] = np.array(f"{socket.gethostname()}:{os.getpid()}")
     return out
+
+
+def _heat_cell(z, dx, params, heat, windows, i, out, record, failed, warns):
+    """One cell of :func:`compute_cells` through the heat balance (a line, one mu_loc).
+
+    Each evaluation prepares the cell at its T (step 1 shared through ``windows``) and
+    runs the one-cell kernel outside the warnings lock, as the batched path does; the
+    Result of the T found is recorded with the balance.
+    """
+    from rrm_fast.heating import heat_balance, not_converged_message
+    from rrm_fast.model import batch_steps, reduce_steps, window_key
+
+    key = window_key(dx, params)
+    caught = []
+
+    def prepare_at(T):
+        with _WARNINGS, warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            setup = prepare_cell(z, dx, dict(params, temperature=T), windows.get(key))
+        windows[key] = setup.window
+        caught.extend(seen)
+        return setup
+
+    def run_at(setup):
+        steps = batch_steps([setup])[0]  # one cell: the one-cell kernel, run()'s bits
+        with _WARNINGS, warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            r = reduce_steps(setup, steps, keep_steps=True)
+        caught.extend(seen)
+        return r
+
+    try:
+        balance = heat_balance(prepare_at, heat, params["temperature"], run_at)
+        setup, r = balance.payload
+        record(i, r, r.steps, setup)
+    except Exception as exc:
+        failed(i, exc)
+        return
+    out["tread_temperature"][i] = balance.temperature
+    out["self_heating_power"][i] = balance.power
+    out["self_heating_residual"][i] = balance.residual
+    out["self_heating_iterations"][i] = balance.iterations
+    out["self_heating_converged"][i] = int(balance.converged)
+    messages = [str(w.message) for w in caught]
+    if not balance.converged:  # what matters most about this cell comes first
+        messages.insert(0, not_converged_message(balance, heat))
+    if messages:
+        warns[i] = messages[0]
 
 
 def profile_length_check(grid: Grid, invalid: Rejected) -> None:

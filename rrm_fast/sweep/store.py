@@ -40,7 +40,8 @@ import yaml
 from rrm_fast import __version__, metadata
 from rrm_fast.errors import ConfigError, RRMError
 
-from .grid import CELL_FLOATS, CELL_INTS, MU_FLOATS, ROW_FLOATS, ROW_MU_FLOATS
+from .grid import (CELL_FLOATS, CELL_INTS, HEATING_FLOATS, HEATING_INTS, MU_FLOATS,
+                   ROW_FLOATS, ROW_MU_FLOATS)
 
 __all__ = ["CellResults", "Checkpoint", "OutputBusyError", "OutputLock", "StorageError",
            "build_dataset", "check_writable", "sweep_key", "to_csv", "write_netcdf"]
@@ -50,6 +51,7 @@ DEPENDENCIES = ("numpy", "numba", "scipy", "xarray", "netCDF4", "dask", "distrib
 NOT_COMPUTED = "not computed"
 PHYSICS_SOURCES = ("model.py", "contact.py", "kernel.py", "params.py")
 AREAL_SOURCES = ("areal.py",)  # in the key of sweeps with areal profiles
+HEATING_SOURCES = ("heating.py",)  # in the key of self-heating sweeps
 KEY_TAG = 16  # hex digits of the sweep key in a shard's name
 SHARD_FIELDS = ("cells", "locked_steps", "status", "error", "warning", *MU_FLOATS,
                 *CELL_FLOATS, *CELL_INTS)
@@ -125,20 +127,28 @@ def sweep_key(resolved: dict, profiles) -> str:
     h = hashlib.sha256()
     h.update(yaml.safe_dump(identity_config(resolved), sort_keys=True).encode())
     h.update(_profile_lines(profiles).encode())
-    h.update(_version_text(profiles).encode())
+    h.update(_version_text(profiles, _heats(resolved)).encode())
     return h.hexdigest()
+
+
+def _heats(resolved: dict) -> bool:
+    """Whether the resolved config solves the self-heating balance (rubber.self_heating)."""
+    return bool((resolved.get("rubber") or {}).get("self_heating"))
 
 
 def _profile_lines(profiles) -> str:
     return "".join(f"{sp.set}/{sp.profile.name}:{sp.profile.sha256}\n" for sp in profiles)
 
 
-def _version_text(profiles) -> str:
+def _version_text(profiles, heating: bool = False) -> str:
     """The version and the model's source digest (the areal model's too, for areal
-    profiles: a sweep of lines keeps its key when only the areal model changes)."""
+    profiles: a sweep of lines keeps its key when only the areal model changes; the heat
+    balance's, with self-heating)."""
     text = f"rrm_fast {__version__}" + physics_digest()
     if any(sp.areal for sp in profiles):
         text += physics_digest(AREAL_SOURCES)
+    if heating:
+        text += physics_digest(HEATING_SOURCES)
     return text
 
 
@@ -161,7 +171,7 @@ def section_hashes(resolved: dict, profiles) -> dict:
     out = {k: digest(yaml.safe_dump(v, sort_keys=True))
            for k, v in identity_config(resolved).items()}
     out[HEIGHTS_SECTION] = digest(_profile_lines(profiles))
-    out[VERSION_SECTION] = digest(_version_text(profiles))
+    out[VERSION_SECTION] = digest(_version_text(profiles, _heats(resolved)))
     return out
 
 
@@ -253,11 +263,15 @@ class CellResults:
     """Result arrays over every cell, filled task by task (``done`` marks filled cells).
 
     With ``n_rows`` > 0 (a grid with areal profiles) also ``rows``: ``crr_row`` (cell,
-    row, mu) and ``load_row`` (cell, row), NaN where a profile has fewer rows.
+    row, mu) and ``load_row`` (cell, row), NaN where a profile has fewer rows. With
+    ``heating`` (a self-heating sweep) also ``heating``: the balance's results per cell.
     """
 
-    def __init__(self, n_cells: int, n_mu: int, n_rows: int = 0):
+    def __init__(self, n_cells: int, n_mu: int, n_rows: int = 0, heating: bool = False):
         self.n_cells, self.n_mu, self.n_rows = n_cells, n_mu, n_rows
+        self.heating = ({k: np.full(n_cells, np.nan) for k in HEATING_FLOATS}
+                        | {k: np.full(n_cells, -1, dtype=np.int64) for k in HEATING_INTS}
+                        if heating else {})
         self.rows = ({k: np.full((n_cells, n_rows, n_mu), np.nan) for k in ROW_MU_FLOATS}
                      | {k: np.full((n_cells, n_rows), np.nan) for k in ROW_FLOATS}
                      if n_rows else {})
@@ -280,6 +294,9 @@ class CellResults:
         for k, a in self.rows.items():
             if k in result:  # a profile's rows; the rest stay NaN
                 a[cells, :result[k].shape[1]] = result[k]
+        for k, a in self.heating.items():
+            if k in result:
+                a[cells] = result[k]
         self.error[cells] = [str(e) for e in result["error"]]
         self.error_type[cells] = [str(e) for e in result.get("error_type", [""] * len(cells))]
         self.warning[cells] = [str(w) for w in result["warning"]]
@@ -638,6 +655,9 @@ def _check_shard(shard: dict, key: str, n_cells=None, n_mu=None) -> None:
     for k in (*CELL_FLOATS, *CELL_INTS, "error", "warning"):
         if shard[k].shape != (n,):
             raise ValueError(f"{k} has the shape {shard[k].shape}")
+    for k in (*HEATING_FLOATS, *HEATING_INTS):  # self-heating sweeps
+        if k in shard and shard[k].shape != (n,):
+            raise ValueError(f"{k} has the shape {shard[k].shape}")
     for k in (*ROW_MU_FLOATS, *ROW_FLOATS):  # per-row results (sweeps from now on)
         if k in shard and (shard[k].ndim < 2 or shard[k].shape[0] != n):
             raise ValueError(f"{k} has the shape {shard[k].shape}")
@@ -784,6 +804,8 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     data["error"] = (dims, results.error.astype(str).reshape(shape))
     data["error_type"] = (dims, results.error_type.astype(str).reshape(shape))
     data["warning"] = (dims, results.warning.astype(str).reshape(shape))
+    for k, a in results.heating.items():  # rubber.self_heating: the balance of each cell
+        data[k] = (dims, a.reshape(shape))
     rows = results.n_rows  # > 0: the grid has areal profiles
     for k, a in results.rows.items():
         tail = ((grid.n_mu,) if grid.mu is not None else ()) if k in ROW_MU_FLOATS else ()
@@ -857,8 +879,13 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         **grid.rubber_attrs,
     })
     metadata.annotate(ds, with_failed=True)
-    for k in ("locked_steps", "half_slots", "n_avg"):
+    for k in ("locked_steps", "half_slots", "n_avg") + tuple(
+            k for k in HEATING_INTS if k in results.heating):
         ds[k].attrs["comment"] = "-1 where the cell failed"
+    if results.heating:
+        ds["tread_temperature"].attrs["comment"] = (
+            "the steady tread temperature each cell ran at; the coordinate temperature is "
+            "the ambient one (rubber.self_heating, MODEL.md Self-heating)")
     for k in results.rows:
         ds[k].attrs["comment"] = (
             "NaN where the profile has no such row (row >= n_rows: profiles have "
