@@ -107,11 +107,15 @@ def main(argv=None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--commit", default=FIRST_RELEASE, help="the release to compare with")
     parser.add_argument("--repeats", type=int, default=3, help="runs per figure and tree")
+    parser.add_argument("--current", metavar="REV", default=None,
+                        help="measure this commit as the current tree (checked out like the "
+                             "previous one; default: the working tree as it is)")
     parser.add_argument("--write", action="store_true", help="write benchmarks/release.md")
     args = parser.parse_args(argv)
     scratch = Path(tempfile.mkdtemp(prefix="rrm_release_"))
     old = checkout(args.commit, scratch / "old")
-    trees = {"previous": old, "current": ROOT}
+    new = checkout(args.current, scratch / "new") if args.current else ROOT
+    trees = {"previous": old, "current": new}
     configs = {}
     for tree_name, tree in trees.items():
         for workers in (1, 2):
@@ -127,6 +131,8 @@ def main(argv=None) -> int:
     results = {name: {"default": [], "large_1": [], "large_2": []} for name in trees}
     rates = {name: [] for name in trees}
     try:
+        for name, tree in trees.items():  # compile and cache each tree's kernels, untimed
+            sweep_seconds(tree, configs[name, "default"])
         for _ in range(args.repeats):  # alternate the trees so drift hits both alike
             for name, tree in trees.items():
                 results[name]["default"].append(sweep_seconds(tree, configs[name, "default"]))
@@ -137,15 +143,18 @@ def main(argv=None) -> int:
                 print(name, {k: round(v[-1], 2) for k, v in results[name].items()},
                       flush=True)
     finally:
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(old)],
-                       capture_output=True)
+        for tree in {old, new} - {ROOT}:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+                           capture_output=True)
     med = {n: {k: statistics.median(v) for k, v in r.items()} for n, r in results.items()}
     eps = {n: {k: statistics.median(r[k] for r in rs) for k in rs[0]}
            for n, rs in rates.items()}
     p, c = med["previous"], med["current"]
     lines = [
-        f"Measured by `python -m benchmarks.release` against {args.commit}, medians of "
-        f"{args.repeats} alternating runs, on {os.cpu_count()} cores.",
+        f"Measured by `python -m benchmarks.release` against {args.commit}"
+        + (f" (current: {args.current})" if args.current else "")
+        + f", medians of {args.repeats} alternating runs after one untimed run of each "
+        f"tree (compilation), on {os.cpu_count()} cores, {time.strftime('%Y-%m-%d')}.",
         "",
         "| figure | previous | current | current / previous |",
         "|---|---|---|---|",
