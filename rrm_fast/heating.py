@@ -220,7 +220,7 @@ def heat_balance(prepare_at: Callable, spec: SelfHeating, ambient: float,
     base = prepare_at(ambient)
     if base.mu.size != 1:
         raise ParameterError(
-            f"mu_loc = {list(base.mu)!r}: self_heating balances the dissipation of one mu_loc "
+            f"mu_loc = {[float(m) for m in base.mu]!r}: self_heating balances the dissipation of one mu_loc "
             "value (the temperature depends on it): give one value, or call simulate once "
             "per value.")
     load, speed, n_warm = base.load, base.params["speed"], base.n_warm

@@ -380,18 +380,21 @@ def plan_cell(n_samples, dx, params, window=None, taus=()):
     k_dx = params["K"] * dx
     relax = 5.0 * params["C"] * params["speed"] / k_dx if k_dx > 0.0 else math.inf
     if len(taus) and not 5.0 * max(taus) * params["speed"] / dx < MAX_PROFILE_SAMPLES:
+        slowest = MAX_PROFILE_SAMPLES * dx / (5.0 * params["speed"])  # [s]
         raise ProfileError(
             f"the warm-up needs 5 tau V / dx = {5.0 * max(taus) * params['speed'] / dx:.3g} "
-            f"steps for the slowest Maxwell arm (tau = {max(taus)!r} s at this temperature, "
-            f"speed = {params['speed']!r}, dx = {dx!r}), more than the longest profile "
-            f"({MAX_PROFILE_SAMPLES} samples): drop arms slower than the test (a spring "
-            "added to K acts the same) or roll faster.")
+            f"steps for the slowest Maxwell arm (tau = {max(taus):.3g} s at this "
+            f"temperature, speed = {params['speed']:.6g} m s-1, dx = {dx:.6g} m), more than "
+            f"the {MAX_PROFILE_SAMPLES} samples any profile may have (this one has "
+            f"{n_samples}): drop the arms with tau above {slowest:.3g} s (too slow to relax "
+            "within the warm-up; a spring added to K acts the same), raise the temperature "
+            "or roll faster.")
     if not relax < MAX_PROFILE_SAMPLES:  # the warm-up alone outgrows any profile
         raise ProfileError(
-            f"the warm-up needs 5 C V / (K dx) = {relax:.3g} steps (C = {params['C']!r}, "
-            f"speed = {params['speed']!r}, K = {params['K']!r}, dx = {dx!r}), more than the "
-            f"longest profile ({MAX_PROFILE_SAMPLES} samples): lower C or the speed, or "
-            "raise K."
+            f"the warm-up needs 5 C V / (K dx) = {relax:.3g} steps (C = {params['C']:.6g} "
+            f"N s m-3, speed = {params['speed']:.6g} m s-1, K = {params['K']:.6g} N m-3, "
+            f"dx = {dx:.6g} m), more than the {MAX_PROFILE_SAMPLES} samples any profile may "
+            f"have (this one has {n_samples}): lower C or the speed, or raise K."
         )
     n_warm = warm_steps(window.n_slots, dx, K=params["K"], C=params["C"],
                         speed=params["speed"], taus=taus)
@@ -896,6 +899,8 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
     rrm_fast.RRMError
         For any invalid argument, before compiled code runs.
     """
+    if not isinstance(audit, (bool, np.bool_)):  # "no" would be truthy
+        raise ParameterError(f"audit = {audit!r}: give True or False.")
     if np.ndim(z) == 2:
         given = [k for k, v in (("prony", prony), ("temperature", temperature), ("wlf", wlf),
                                 ("arrhenius", arrhenius), ("rubber", rubber),

@@ -21,7 +21,9 @@ the Agg backend is used.
 
 from __future__ import annotations
 
+import difflib
 import os
+import re
 from pathlib import Path
 
 import matplotlib
@@ -37,7 +39,7 @@ from . import analysis  # noqa: E402
 from .errors import RRMError  # noqa: E402
 from .metadata import VARIABLES  # noqa: E402
 
-__all__ = ["PLOTS", "default_cell", "save", "crr_mpd", "crr_texture", "crr_measured",
+__all__ = ["PLOTS", "default_cell", "cell_defaults", "save", "crr_mpd", "crr_texture", "crr_measured",
            "crr_parameters",
            "contact", "crr_series"]
 
@@ -56,26 +58,53 @@ _LABELS = {
     "contact_length": ("$L_c$", "m"),
     "groove_pitch": ("groove pitch", "m"),
     "groove_width": ("groove width", "m"),
+    "G": ("G", "N m$^{-1}$"),
+    "temperature": ("T", "K"),
 }
 
 
+def _superscripts(unit):
+    """A UDUNITS unit as printed on axes: ``"N m-1"`` -> ``"N m$^{-1}$"``."""
+    return re.sub(r"(?<=[A-Za-z])(-?\d+)", r"$^{\1}$", unit)
+
+
+def _symbol_unit(name):
+    """Symbol and printed unit of a parameter or variable (_LABELS, else the parameter
+    registry, else the result's variable table); the unit is "" when dimensionless."""
+    if name in _LABELS:
+        symbol, unit = _LABELS[name]
+    else:
+        try:
+            from .params import PARAMETERS
+        except ImportError:  # pragma: no cover - the registry is part of the package
+            PARAMETERS = {}
+        spec = PARAMETERS.get(name)
+        symbol = name
+        unit = (spec.unit if spec is not None else VARIABLES.get(name, ("", ""))[0]) or ""
+        unit = _superscripts(unit)
+    return symbol, ("" if unit in ("1", "") else unit)
+
+
 def _label(name):
-    symbol, unit = _LABELS.get(name, (name, VARIABLES.get(name, ("", ""))[0]))
-    unit = "" if unit in ("1", "") else unit
+    symbol, unit = _symbol_unit(name)
     return f"{symbol} [{unit}]" if unit else symbol
 
 
 def _value(name, value):
-    symbol, unit = _LABELS.get(name, (name, ""))
+    symbol, unit = _symbol_unit(name)
     text = f"{value:.3g}" if isinstance(value, (float, int, np.floating)) else str(value)
     return f"{symbol} = {text}" + (f" {unit}" if unit else "")
 
 
 def default_cell(ds, sel=None) -> dict:
-    """A full cell: ``sel``, and for every other swept dim its middle value.
+    """A full cell: ``sel``, and a default for every other swept dim.
 
-    ``mu_loc`` defaults to the value nearest 1e-3 (the WS-cone preset's), else the middle.
-    In points mode the default is ``point=0``.
+    A numeric axis defaults to its middle value, ``mu_loc`` to the value nearest 1e-3
+    (the WS-cone preset's), a categorical axis (``kinematics``, ``geometry``) to its
+    default when it is on the axis (``patch``, the energy-consistent reading of MODEL.md
+    "Step 2", and ``deformed``), else to its first value. In points mode the default is
+    ``point=0``.
+    :func:`cell_defaults` says which values were filled in.
     """
     sel = dict(sel or {})
     crr = ds["crr"]
@@ -85,12 +114,50 @@ def default_cell(ds, sel=None) -> dict:
         values = crr[d].values
         if d == "mu_loc":
             sel[d] = float(values[int(np.argmin(np.abs(values - 1e-3)))])
-        else:
+        elif analysis.is_numeric(values):
             v = values[values.size // 2]
             sel[d] = v.item() if hasattr(v, "item") else v
+        else:
+            labels = [str(v) for v in values]
+            model = _model_default(d)
+            sel[d] = model if model in labels else labels[0]
     if "point" in crr.dims and "point" not in sel:
         sel["point"] = 0
     return sel
+
+
+def _model_default(name):
+    """The default of a categorical parameter in rrm_fast.params (``patch``,
+    ``deformed``), or None."""
+    from .params import PARAMETERS
+
+    spec = PARAMETERS.get(name)
+    return str(spec.default) if spec is not None and spec.choices else None
+
+
+def cell_defaults(ds, sel=None) -> list[str]:
+    """One phrase per value :func:`default_cell` filled in, e.g. ``kinematics = patch
+    (the model's default of patch, rolling)``; [] when ``sel`` names the whole cell."""
+    sel = dict(sel or {})
+    crr = ds["crr"]
+    out = []
+    for name, value in default_cell(ds, sel).items():
+        if name in sel:
+            continue
+        if name == "point":
+            out.append("point = 0 (the first point)")
+            continue
+        values = crr[name].values
+        if name == "mu_loc":
+            why = "the value nearest 1e-3"
+        elif analysis.is_numeric(values):
+            why = "the middle of the axis"
+        else:
+            why = ("the model's default" if value == _model_default(name) else "the first")
+            why += f" of {', '.join(str(v) for v in values)}"
+        shown = f"{value:g}" if isinstance(value, (int, float)) else str(value)
+        out.append(f"{name} = {shown} ({why})")
+    return out
 
 
 def _select(ds, cell):
@@ -102,6 +169,8 @@ def _select(ds, cell):
 
 def _title_of(ds, cell, skip=()):
     parts = []
+    if ds.attrs.get("rubber"):  # the compound of a rubber-model sweep (RUBBERS name)
+        parts.append(f"rubber {ds.attrs['rubber']}")
     one = _select(ds, cell)
     for name in ("kinematics", "geometry"):
         if name in one.coords and one[name].ndim == 0 and name not in skip:
@@ -173,11 +242,33 @@ def _points(ax, x, y, yerr, fmt, **style):
     return ax.plot(x, y, fmt, **style)
 
 
+# Label offsets [points] tried in turn, so labels of close points do not overlap.
+_OFFSETS = ((4, 4), (4, -11), (-6, 8), (-6, -13), (6, 14), (6, -20), (-10, 18), (-10, -24))
+
+
 def _annotate_points(ax, x, y, names):
-    for xi, yi, name in zip(x, y, names):
-        if np.isfinite(xi) and np.isfinite(yi):
-            ax.annotate(str(name), (xi, yi), textcoords="offset points", xytext=(4, 4),
-                        fontsize=8)
+    """Name each finite point; a label is moved to the first offset of _OFFSETS whose
+    box (about 5 points a character, 10 high, on a 300 x 220 point axes) is clear of
+    the labels already placed."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    ok = np.isfinite(x) & np.isfinite(y)
+    if not ok.any():
+        return
+    span_x = max(float(np.ptp(x[ok])), 1e-300) * 1.3
+    span_y = max(float(np.ptp(y[ok])), 1e-300) * 1.3
+    placed = []  # label boxes in points: (x0, y0, x1, y1)
+    for xi, yi, name in sorted(zip(x[ok], y[ok], names), key=lambda t: (t[0], t[1])):
+        px, py = xi / span_x * 300.0, yi / span_y * 220.0
+        width = 5.0 * len(str(name))
+        for dx_, dy_ in _OFFSETS:
+            x0 = px + dx_ if dx_ >= 0 else px + dx_ - width
+            box = (x0, py + dy_, x0 + width, py + dy_ + 10.0)
+            if not any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
+                       for b in placed):
+                break
+        placed.append(box)
+        ax.annotate(str(name), (xi, yi), textcoords="offset points",
+                    xytext=(box[0] - px, dy_), fontsize=8)
 
 
 def crr_mpd(ds, sel=None, *, measured=None, measured_label="measured Crr", path=None):
@@ -264,8 +355,12 @@ def crr_texture(ds, measure="rsk", sel=None, *, path=None):
     -------
     matplotlib.figure.Figure
     """
-    if measure not in ds:
-        raise RRMError(f"texture measure {measure!r} is not in the result.")
+    if measure not in ds or "profile" not in ds[measure].dims:
+        known = [m for m in _MEASURES if m in ds] or list(_MEASURES)
+        close = difflib.get_close_matches(str(measure), known, n=1, cutoff=0.5)
+        hint = f" (did you mean {close[0]}?)" if close else ""
+        raise RRMError(f"texture measure {measure!r} is not in the result{hint}; the "
+                       f"result has {', '.join(known)}.")
     label, scale = _MEASURES.get(measure, (measure, 1.0))
     cell = default_cell(ds, sel)
     one = _select(ds, cell)
@@ -358,7 +453,7 @@ def crr_parameters(ds, sel=None, *, parameters=None, path=None):
             _points(ax, x, line.sel(profile=name).values,
                     _sem_values(err.sel(profile=name)) if err is not None else None, "o-",
                     ms=3, lw=1.2, label=str(name))
-        if np.all(x > 0) and analysis.axis_transform(x) == "log":
+        if np.all(x > 0) and (analysis.axis_transform(x) == "log" or x.max() / x.min() >= 10):
             ax.set_xscale("log")
         elif np.all(x >= 0) and x.max() / max(x[x > 0].min(), 1e-300) >= 100:
             ax.set_xscale("symlog", linthresh=float(x[x > 0].min()))
@@ -414,6 +509,8 @@ def contact(ds, profile=None, sel=None, *, step=None, path=None):
     cell = default_cell(ds, sel)
     cell.pop("mu_loc", None)
     z, dx = analysis.profile_heights(ds, profile)
+    if z.ndim == 2:
+        raise RRMError(areal_note(profile, z.shape[0]))
     kwargs = analysis.cell_parameters(_point(ds, cell), _no_point(cell))
     out = contact_forces(z, dx, step, **kwargs)
     step = out["step"]
@@ -454,6 +551,22 @@ def contact(ds, profile=None, sel=None, *, step=None, path=None):
     fig.suptitle(_title_of(ds, cell), fontsize=9)
     fig.tight_layout()
     return _finish(fig, path)
+
+
+def areal_rows(ds, profile) -> int:
+    """The number of rows of an areal profile of a result, 0 for a line profile."""
+    names = [str(p) for p in ds["profile"].values]
+    if str(profile) not in names or "dy" not in ds or "n_rows" not in ds:
+        return 0
+    one = ds.isel(profile=names.index(str(profile)))
+    return int(one["n_rows"]) if np.isfinite(float(one["dy"])) else 0
+
+
+def areal_note(profile, rows) -> str:
+    """Why the contact plot does not draw an areal profile."""
+    return (f"profile {profile!r} is an areal strip of {rows} rows: the contact plot "
+            "draws a line profile (its pressure under a 1-D tire); choose a line profile, "
+            "or see crr-t for the areal cell.")
 
 
 def _point(ds, cell):
@@ -510,7 +623,14 @@ def crr_series(ds, profile=None, sel=None, *, path=None):
     ax.set_title(f"profile {profile}: {_title_of(ds, cell)}", fontsize=9)
     ax.legend(fontsize=8, loc="lower center", bbox_to_anchor=(0.5, 1.07), ncol=2)
     ax = axes[1]
-    ax.plot(np.arange(z.size) * dx * 1e3, z * 1e3, lw=0.6, color="0.3")
+    if z.ndim == 2:  # an areal strip: every row faint, their mean in dark grey
+        x_road = np.arange(z.shape[1]) * dx * 1e3
+        ax.plot(x_road, z.T * 1e3, lw=0.4, color="0.75")
+        ax.plot(x_road, z.mean(axis=0) * 1e3, lw=0.6, color="0.2")
+        ax.set_title(f"areal strip of {z.shape[0]} rows (grey; their mean dark); "
+                     "Crr is the whole strip's", fontsize=8)
+    else:
+        ax.plot(np.arange(z.size) * dx * 1e3, z * 1e3, lw=0.6, color="0.3")
     ax.set_xlabel("tire-centre position x [mm]")
     ax.set_ylabel("road z [mm]")
     for a in axes:

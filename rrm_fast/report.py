@@ -193,11 +193,31 @@ def standard_figures(ds, result_path, sel=None, measured=None, measured_label="m
             continue
         if name in ("contact", "crr-t") and "z" not in ds:
             continue
+        which = profile
+        if name == "contact":
+            which = _line_profile(ds, profile)
+            if which is None:  # one line at a time: an areal strip has no such plot
+                shown = plot._profile_choice(ds, profile)
+                print(f"rrm_fast.report: contact figure skipped: profile {shown} is an "
+                      f"areal strip of {plot.areal_rows(ds, shown)} rows (the contact plot "
+                      "draws line profiles; --profile NAME picks one)", file=sys.stderr)
+                continue
         fig = _draw(name, ds, sel=sel, measured=measured, measured_label=measured_label,
-                    profile=profile)
+                    profile=which)
         written += plot.save(fig, outdir / f"{stem}_{name.replace('-', '_')}")
         plt.close(fig)
     return written
+
+
+def _line_profile(ds, profile):
+    """The profile the contact figure draws: ``profile`` if it is a line, else (when
+    none was given) the last line profile of the result; None if there is none."""
+    from . import plot
+
+    if profile is not None:
+        return None if plot.areal_rows(ds, profile) else profile
+    lines = [str(p) for p in ds["profile"].values if not plot.areal_rows(ds, p)]
+    return lines[-1] if lines else None
 
 
 def _draw(name, ds, *, sel, measured, measured_label, profile=None, step=None,
@@ -216,6 +236,12 @@ def _draw(name, ds, *, sel, measured, measured_label, profile=None, step=None,
     if name == "crr-texture":
         return plot.crr_texture(ds, measure, sel)
     if name == "contact":
+        chosen = plot._profile_choice(ds, profile)
+        rows = plot.areal_rows(ds, chosen)
+        if rows:
+            raise RRMError(f"profile {chosen} is an areal strip of {rows} rows: the contact "
+                           "plot draws line profiles; pick one with --profile NAME, or draw "
+                           "crr-t for the areal cell.")
         return plot.contact(ds, profile, sel, step=step)
     if name == "crr-t":
         return plot.crr_series(ds, profile, sel)
@@ -226,8 +252,10 @@ def _parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--sel", action="append", metavar="NAME=VALUE",
                         help="the cell to show, one per swept parameter (repeatable; "
-                             "numbers snap to the nearest grid value; unset ones take the "
-                             "middle of their axis, mu_loc the value nearest 1e-3)")
+                             "numbers within 10 %% of a grid value snap to it, farther is an "
+                             "error; unset numeric axes take their middle value, mu_loc "
+                             "the value nearest 1e-3, kinematics and geometry their first "
+                             "value, e.g. patch)")
     common.add_argument("--measured", metavar="CSV",
                         help="measured values per profile or surface (CSV with a header)")
     common.add_argument("--column", default=None,
@@ -291,9 +319,16 @@ def _run(args) -> int:
     from . import plot
 
     ds = analysis.open_result(args.result)
-    sel, notes = analysis.snap_selection(ds, _parse_sel(args.sel))
+    try:
+        sel, notes = analysis.snap_selection(ds, _parse_sel(args.sel))
+    except RRMError as exc:
+        raise RRMError(f"--sel {exc}") from None
     for note in notes:  # say which cell is shown, not the one asked for
         print(f"rrm_fast.report: --sel {note}", file=sys.stderr)
+    defaults = plot.cell_defaults(ds, sel)
+    if defaults:  # the unset axes: say which value the table and figures use
+        print("rrm_fast.report: not set by --sel, using " + "; ".join(defaults),
+              file=sys.stderr)
     measured = None
     if args.measured:
         if not args.column:

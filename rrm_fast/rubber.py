@@ -52,9 +52,12 @@ class WLF:
     def log10_shift(self, T: float) -> float:
         dT = T - self.T_ref
         if self.C2 + dT <= 0.0:
+            hint = (f" Temperatures are in K: did you mean '{T:g} degC'?"
+                    if 0.0 <= T <= 100.0 else "")
             raise ParameterError(
-                f"temperature = {T!r} K is at or below the WLF singularity T_ref - C2 = "
-                f"{self.T_ref - self.C2!r} K: WLF holds above the glass transition only."
+                f"temperature = {T:g} K is at or below the WLF singularity T_ref - C2 = "
+                f"{self.T_ref - self.C2:.6g} K: WLF holds above the glass transition only."
+                + hint
             )
         return -self.C1 * dT / (self.C2 + dT)
 

@@ -126,3 +126,35 @@ def test_implausible_inputs_warn(ws, sine):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         simulate(sine, DX, **dict(ws, mu_loc=1e-3))
+
+
+@pytest.mark.parametrize("bad", ["no", 1, None])
+def test_audit_must_be_a_bool(call, bad):
+    with raises(ParameterError, rf"audit = {bad!r}: give True or False"):
+        call(mu_loc=1e-3, audit=bad)
+
+
+def test_wlf_singularity_message_is_plain_and_hints_at_kelvin(call):
+    with pytest.raises(ParameterError) as info:
+        call(mu_loc=1e-3, temperature=20, wlf=(8.86, 101.6, 273.15))
+    text = str(info.value)
+    assert "T_ref - C2 = 171.55 K" in text, text
+    assert "Temperatures are in K: did you mean '20 degC'?" in text
+
+
+def test_self_heating_mu_list_is_written_as_plain_floats(call):
+    with pytest.raises(ParameterError) as info:
+        call(mu_loc=np.array([0.0, 1e-3]), temperature=293.15, wlf=(8.86, 101.6, 293.15),
+             self_heating={"h_c": 0.5})
+    assert "mu_loc = [0.0, 0.001]" in str(info.value)
+    assert "np.float64" not in str(info.value)
+
+
+def test_slow_arms_message_names_the_cap_and_the_profile(call, sine, ws):
+    kw = {k: v for k, v in ws.items() if k not in ("K", "C")}
+    with pytest.raises(ProfileError) as info:
+        simulate(sine, DX, **dict(kw, mu_loc=1e-3, rubber="generic_tread", temperature=200.0))
+    text = str(info.value)
+    assert f"the 10000000 samples any profile may have (this one has {sine.size})" in text
+    assert "m s-1" in text and "drop the arms with tau above" in text
+    assert "slower than the test" not in text

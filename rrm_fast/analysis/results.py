@@ -10,6 +10,7 @@ ones the plots and the report share.
 
 from __future__ import annotations
 
+import difflib
 import math
 from pathlib import Path
 
@@ -136,8 +137,22 @@ def select_cell(obj, sel: dict | None = None, *, strict: bool = False):
     return out
 
 
-def snap_selection(obj, sel: dict | None) -> tuple[dict, list[str]]:
+def snap_selection(obj, sel: dict | None, *, rel_tol: float = 0.1) -> tuple[dict, list[str]]:
     """The grid values :func:`select_cell` would use for ``sel``, and a note per snap.
+
+    A numeric value snaps to the nearest grid value when it lies inside the axis range
+    and within ``rel_tol`` of that value (relative to the larger magnitude of the two);
+    a value farther off is an error listing the axis values, as is a name that is not a
+    swept dimension or a label not on a categorical axis.
+
+    Parameters
+    ----------
+    obj : xarray.Dataset or xarray.DataArray
+        A sweep result.
+    sel : dict
+        ``{dim: value}``.
+    rel_tol : float
+        The largest relative distance to the nearest grid value that still snaps.
 
     Returns
     -------
@@ -145,16 +160,50 @@ def snap_selection(obj, sel: dict | None) -> tuple[dict, list[str]]:
         ``sel`` with every numeric value replaced by the nearest grid value.
     notes : list of str
         One sentence for each value that was not on the grid, naming the value used.
+
+    Raises
+    ------
+    RRMError
+        For an unknown dimension, a far-off number or a label not on the axis.
     """
     snapped, notes = {}, []
+    # the dims of crr: a result's other dims (row, cleaning_step, sample) are not cells
+    crr = obj["crr"] if isinstance(obj, xr.Dataset) and "crr" in obj else obj
+    selectable = [d for d in crr.dims if d in parameter_dims(crr) or d == "point"]
     for name, value in (sel or {}).items():
-        if name in obj.dims and is_numeric(obj[name]) and not isinstance(value, str):
-            got = float(obj[name].sel({name: float(value)}, method="nearest"))
-            if not math.isclose(got, float(value), rel_tol=1e-9, abs_tol=0.0):
-                notes.append(f"{name} = {value:g} is not on the grid; using the nearest, "
-                             f"{name} = {got:g}.")
+        if name not in selectable:
+            close = difflib.get_close_matches(name, selectable, n=1)
+            hint = f" (did you mean {close[0]}?)" if close else ""
+            raise RRMError(f"{name} is not a swept parameter of the result{hint}; choose "
+                           f"from {', '.join(selectable) or 'none: the result has one cell'}"
+                           ".")
+        coord = obj[name]
+        if is_numeric(coord) and not isinstance(value, str):
+            grid = np.asarray(coord.values, dtype=float)
+            value = float(value)
+            got = float(grid[int(np.argmin(np.abs(grid - value)))])
+            if math.isclose(got, value, rel_tol=1e-9, abs_tol=0.0):
+                snapped[name] = got
+                continue
+            span = float(grid.max() - grid.min())
+            slack = 1e-9 * span
+            off = abs(value - got) / max(abs(value), abs(got))
+            outside = value < grid.min() - slack or value > grid.max() + slack
+            if outside or (off > rel_tol and abs(value - got) > slack):
+                where = ("outside the axis range" if outside
+                         else f"{off:.0%} off the nearest grid value {got:g}")
+                raise RRMError(f"{name}={value:g} is {where}; {name} takes "
+                               f"{', '.join(f'{v:g}' for v in grid)}.")
+            notes.append(f"{name} = {value:g} is not on the grid; using the nearest, "
+                         f"{name} = {got:g}.")
             snapped[name] = got
         else:
+            values = [str(v) for v in coord.values]
+            if str(value) not in values:
+                close = difflib.get_close_matches(str(value), values, n=1)
+                hint = f" (did you mean {close[0]}?)" if close else ""
+                raise RRMError(f"{name}={value} is not on the grid{hint}; {name} takes "
+                               f"{', '.join(values)}.")
             snapped[name] = value
     return snapped, notes
 

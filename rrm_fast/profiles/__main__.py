@@ -7,8 +7,10 @@ its standard deviation and valid segments, the ISO interval used, ETD, Rq, Rsk, 
 the RMS slope. Lengths on the command line and in the output are in millimetres; messages
 name the command-line flags (:mod:`rrm_fast.profiles.naming`). On stderr, one line each:
 ``warning:`` for a cleaning step that touched more than 10 % of a file's samples,
-``error:`` for a file that cannot be read (exit status 1) or whose MPD is undefined because
-no ISO segment is valid (exit status 3; its other measures are still printed).
+``error:`` for a bad option value (exit status 2, as argparse's usage errors: the flag is
+named and no file is read), a file that cannot be read (exit status 1) or whose MPD is
+undefined because no ISO segment is valid (exit status 3; its other measures are still
+printed).
 """
 
 from __future__ import annotations
@@ -20,13 +22,14 @@ import sys
 import warnings
 from pathlib import Path
 
-from rrm_fast.errors import RRMError, RRMWarning
+from rrm_fast.errors import ProfileError, RRMError, RRMWarning
 from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import LOUD_FRACTION, CleaningOptions
 from rrm_fast.profiles.io import CAPTIF_PLATE_THRESHOLD, MAX_FILE_BYTES, UNITS, load_profile
-from rrm_fast.profiles.texture import texture_measures
+from rrm_fast.profiles.texture import _interval, texture_measures
 
-__all__ = ["main", "build_parser", "measure_file", "cleaning_options", "EXIT_OK", "EXIT_FAILED",
+__all__ = ["main", "build_parser", "measure_file", "cleaning_options", "check_options", "EXIT_OK",
+           "EXIT_FAILED",
            "EXIT_USAGE", "EXIT_NO_MPD"]
 
 #: One millimetre [m]: the command line's length unit.
@@ -92,11 +95,13 @@ def build_parser() -> argparse.ArgumentParser:
             "uniform spacing, detrend. Lengths on the command line are in mm."
         ),
         epilog=(
-            f"Exit status: {EXIT_OK} if every file was measured; {EXIT_FAILED} if a file could not "
+            f"Exit status: {EXIT_OK} if every file was measured; {EXIT_USAGE} for a usage error or "
+            f"a bad option value (e.g. --dx -1, or --spacing finer than a file was measured); "
+            f"{EXIT_FAILED} if a file could not "
             f"be read or measured (an 'error:' line on stderr); {EXIT_NO_MPD} if every file was "
             "read but some has no valid ISO 13473-1 segment, so its MPD is undefined (its other "
             "measures are printed, the reason is an 'error:' line, e.g. '0 of 0 segments valid: "
-            f"the profile is 20 mm long ...'); {EXIT_USAGE} for a usage error. A cleaning step "
+            "the profile is 20 mm long ...'). A cleaning step "
             f"that touches more than {100 * LOUD_FRACTION:g} %% of a file's samples prints a "
             "'warning:' line and does not change the status."
         ),
@@ -129,10 +134,13 @@ def build_parser() -> argparse.ArgumentParser:
         for flag, kwargs in flags:
             target.add_argument(flag, dest=name, default=getattr(defaults, name), **kwargs)
     iso = p.add_argument_group("MPD options", "the ISO 13473-1 chain of the mean profile depth")
-    iso.add_argument("--spacing", type=float, default=None, choices=[0.5, 1.0], metavar="MM",
-                     help="ISO resampling interval for MPD, 0.5 or 1.0 mm (default: chosen from "
-                          "the profile: 0.5 when its spacing is 0.5 mm or finer, 1.0 when it is "
-                          "at most 1 mm; the 'ISO mm' column says which was used)")
+    iso.add_argument("--spacing", type=float, default=None, metavar="MM",
+                     help="interval MPD is computed at, in mm: 0.5 or 1 are ISO 13473-1's; any "
+                          "other (at least the spacing the file was measured at) gives an MPD "
+                          "marked not ISO in a 'note:' line (default: chosen from the file's "
+                          "measured spacing, before --dx resampling: 0.5 when it is 0.5 mm or "
+                          "finer, 1.0 when it is at most 1 mm, none beyond; the 'ISO mm' column "
+                          "says which was used)")
     iso.add_argument("--max-segment-dropout", type=float, default=0.1, metavar="FRACTION",
                      help="largest dropout ratio of a valid 100 mm segment (default 0.1)")
     iso.add_argument("--max-segment-spikes", type=float, default=0.05, metavar="FRACTION",
@@ -156,6 +164,31 @@ def cleaning_options(args) -> CleaningOptions:
     return CleaningOptions.from_mapping(values)
 
 
+class _OptionError(RRMError):
+    """A bad option value: the user's command line, not the file, is at fault (exit 2)."""
+
+
+def check_options(args) -> CleaningOptions:
+    """The cleaning options of ``args``, every option value checked before a file is read.
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+        A bad value, the flag named (e.g. ``--dx -1``, ``--max-dropout 5``).
+    """
+    options = cleaning_options(args)
+    if args.spacing is not None:
+        _interval(args.spacing * MM)
+    for name in ("max_segment_dropout", "max_segment_spikes"):
+        v = getattr(args, name)
+        if not (math.isfinite(v) and 0 <= v <= 1):
+            raise ProfileError(f"{naming.setting(name, v)}: give a fraction from 0 to 1.")
+    if not (math.isfinite(args.max_bytes) and args.max_bytes > 0):
+        raise ProfileError(f"{naming.setting('max_bytes', args.max_bytes)}: give a positive "
+                           "number of bytes.")
+    return options
+
+
 def measure_file(path, args) -> dict:
     """Load, clean and measure one file; lengths in mm in the returned record.
 
@@ -177,13 +210,16 @@ def measure_file(path, args) -> dict:
         max_bytes = int(max_bytes)
     profile = load_profile(path, options, fmt=args.fmt, units=args.units, x_units=args.x_units,
                            z_units=args.z_units, max_bytes=max_bytes)
-    t = texture_measures(
-        profile,
-        spacing=None if args.spacing is None else args.spacing * MM,
-        spike_alpha=options.texture_spike_alpha,
-        max_segment_dropout=args.max_segment_dropout,
-        max_segment_spikes=args.max_segment_spikes,
-    )
+    try:
+        t = texture_measures(
+            profile,
+            spacing=None if args.spacing is None else args.spacing * MM,
+            spike_alpha=options.texture_spike_alpha,
+            max_segment_dropout=args.max_segment_dropout,
+            max_segment_spikes=args.max_segment_spikes,
+        )
+    except ProfileError as exc:  # the options were checked: a --spacing this file cannot use
+        raise _OptionError(str(exc)) from None
     return {
         "file": str(path),
         "name": profile.name,
@@ -200,7 +236,7 @@ def measure_file(path, args) -> dict:
         "n_segments": t.n_segments,
         "valid_segments": t.valid_segments,
         "dropout_fraction": t.dropout_fraction,
-        "spike_fraction": t.spike_fraction,
+        "spike_fraction": _num(t.spike_fraction),  # null without an interval
         "msd_mm": [_num(v / MM) for v in t.msd],
         "band_wavelength_mm": [v / MM for v in t.band_wavelengths],
         "band_level_db": [_num(v) for v in t.band_levels],
@@ -218,11 +254,18 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     records = []
     with naming.interface("cli"):
+        try:
+            check_options(args)
+        except RRMError as exc:
+            print(f"error: {' '.join(str(exc).split())}", file=sys.stderr)
+            return EXIT_USAGE
         for path in args.files:
             with warnings.catch_warnings(record=True) as caught:
                 warnings.simplefilter("always")
                 try:
                     record = measure_file(path, args)
+                except _OptionError as exc:
+                    record = {"file": str(path), "error": str(exc), "usage": True}
                 except RRMError as exc:
                     record = {"file": str(path), "error": str(exc)}
                 except Exception as exc:  # a bug or an unexpected file: still one line, no traceback
@@ -232,7 +275,9 @@ def main(argv=None) -> int:
     for r in records:
         for w in r["warnings"]:
             _say("warning", r["file"], w)
-        if "error" in r:
+        if r.get("usage"):
+            print(f"error: {' '.join(r['error'].split())}", file=sys.stderr)
+        elif "error" in r:
             _say("error", r["file"], r["error"])
         elif r["mpd_mm"] is None:
             _say("error", r["file"], r["note"])
@@ -242,6 +287,8 @@ def main(argv=None) -> int:
         print(json.dumps(records, indent=2, allow_nan=False))
     else:
         _print_table(records)
+    if any(r.get("usage") for r in records):
+        return EXIT_USAGE
     if any("error" in r for r in records):
         return EXIT_FAILED
     if any(r["mpd_mm"] is None for r in records):

@@ -35,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from rrm_fast.errors import ProfileError
+from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import CleaningOptions, fill_gaps, spike_mask
 from rrm_fast.profiles.profile import CleaningStep, Profile
 from rrm_fast.profiles.surrogates import SURROGATES
@@ -81,6 +82,11 @@ class ArealProfile:
         The cleaning steps applied when it was loaded, in order.
     dropouts : numpy.ndarray of bool, optional
         True where a height fills a dropout (same shape as z).
+    measured_dx : float or None
+        Spacing along travel the heights were measured at [m], before any resampling
+        (a stack of lines keeps its lines'); its rows carry it
+        (:attr:`Profile.measured_dx <rrm_fast.profiles.Profile.measured_dx>`), so their
+        ISO 13473-1 interval is chosen from the measurement. None: ``dx``.
     """
 
     z: np.ndarray
@@ -91,6 +97,7 @@ class ArealProfile:
     sha256: str = ""
     report: tuple = ()
     dropouts: np.ndarray | None = field(default=None, repr=False)
+    measured_dx: float | None = None
 
     def __post_init__(self):
         z = np.array(self.z, dtype=np.float64, copy=True)
@@ -168,7 +175,7 @@ class ArealProfile:
         drop = None if self.dropouts is None else self.dropouts[r]
         return Profile(z=self.z[r], dx=self.dx, name=f"{self.name}[{r}]",
                        source=f"row {r} (y = {r * self.dy:.6g} m) of {self.name}: {self.source}",
-                       dropouts=drop)
+                       dropouts=drop, measured_dx=self.measured_dx)
 
     def rows(self) -> list:
         """Every row as a :class:`~rrm_fast.profiles.Profile`."""
@@ -408,22 +415,14 @@ def load_areal(path, options: CleaningOptions | None = None, *, fmt=None, units=
                                                 **overrides)
     return ArealProfile(z=z_clean, dx=dx_out, dy=float(dy),
                         name=name if name is not None else path.stem, source=source,
-                        report=report, dropouts=mask)
+                        report=report, dropouts=mask, measured_dx=float(dx))
 
 
 def _read_surfacetopography(path, label):
     """Heights (rows across travel, i.e. z[y, x]) [m] and spacing, via SurfaceTopography."""
-    try:
-        from SurfaceTopography import read_topography
-    except ImportError:
-        raise ProfileError(
-            f"{label}: this format is read through the optional SurfaceTopography library, "
-            "which is not installed: pip install 'rrm_fast[formats]' (or give a .npy grid)."
-        ) from None
-    try:
-        topo = read_topography(str(path))
-    except Exception as exc:
-        raise ProfileError(f"{label}: SurfaceTopography cannot read it ({type(exc).__name__}: {exc}).") from None
+    from rrm_fast.profiles.io import read_topography_quietly
+
+    topo = read_topography_quietly(path, label, fix="give a .npy grid")
     if topo.dim != 2:
         raise ProfileError(f"{label}: holds a line scan, not an areal map; read it with "
                            "rrm_fast.profiles.load_profile, or several with stack_lines.")
@@ -507,7 +506,8 @@ def stack_lines(paths, dy, options: CleaningOptions | None = None, *, name="stac
                           f"their first sample, {cut} samples cut to the shortest ({n})"),)
     return ArealProfile(z=z_clean, dx=dx, dy=float(dy), name=name,
                         source="lines: " + ", ".join(os.path.abspath(p) for p in paths),
-                        report=steps + tuple(report), dropouts=mask)
+                        report=steps + tuple(report), dropouts=mask,
+                        measured_dx=max(line.measured_dx for line in lines))
 
 
 # --- the strip under the tire --------------------------------------------------------------
@@ -517,7 +517,10 @@ def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=Non
     """The lines under the tread rows: ``n_rows`` rows across the strip, at their centres.
 
     The strip is ``y_range`` = (y0, y1) [m], or ``width`` [m] (the tire width) about
-    ``centre`` [m] (default the middle of the surface), or the whole surface. Tread row r
+    ``centre`` [m] (default the middle of the surface), or the whole surface (default):
+    each measured line stands for the band of width ``dy`` about it, so the surface
+    reaches half a ``dy`` beyond the outer lines, and any ``n_rows`` can be resampled
+    from it (a row centre beyond the outer line takes that line). Tread row r
     sees the road line at y0 + (r + 1/2) (y1 - y0) / n_rows, interpolated across the
     measured rows (``linear``) or taken from the nearest (``nearest``).
 
@@ -542,12 +545,16 @@ def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=Non
     if not y1 > y0:
         raise ProfileError(f"the strip {y0!r}..{y1!r} m is empty; give y0 < y1.")
     centres = y0 + (np.arange(n_rows) + 0.5) * (y1 - y0) / n_rows
-    tol = 1e-9 * max(profile.dy, abs(y1))
-    if centres[0] < y[0] - tol or centres[-1] > y[-1] + tol:
+    # Each measured line stands for the band of width dy about it: a row centre up to half a
+    # dy beyond the outer lines takes the outer line (the clip below); farther is unmeasured.
+    reach = 0.5 * profile.dy + 1e-9 * max(profile.dy, abs(y1))
+    if centres[0] < y[0] - reach or centres[-1] > y[-1] + reach:
         raise ProfileError(
             f"{profile.name}: the row centres {centres[0]:.6g}..{centres[-1]:.6g} m of the strip "
-            f"{y0:.6g}..{y1:.6g} m reach outside the measured rows {y[0]:.6g}..{y[-1]:.6g} m; "
-            "narrow or move the strip."
+            f"{y0:.6g}..{y1:.6g} m reach beyond the surface {y[0] - 0.5 * profile.dy:.6g}.."
+            f"{y[-1] + 0.5 * profile.dy:.6g} m (the measured rows {y[0]:.6g}..{y[-1]:.6g} m and "
+            f"half their spacing dy = {profile.dy:.6g} m beyond each); narrow or move the strip: "
+            f"{_widest_strip(y, profile.dy, n_rows)}."
         )
     pos = np.clip((centres - y[0]) / profile.dy, 0.0, profile.n_rows - 1)
     if method == "nearest":
@@ -563,7 +570,19 @@ def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=Non
                                               f"({method} across the measured rows)")
     return ArealProfile(z=z, dx=profile.dx, dy=(y1 - y0) / n_rows, name=profile.name,
                         source=f"strip {y0:.6g}..{y1:.6g} m of {profile.name}: {profile.source}",
-                        report=profile.report + (step,))
+                        report=profile.report + (step,), measured_dx=profile.measured_dx)
+
+
+def _widest_strip(y, dy, n_rows) -> str:
+    """What y_range to set so that ``n_rows`` row centres stay on the surface."""
+    a, b = y[0] - 0.5 * dy, y[-1] + 0.5 * dy  # the surface: half a dy beyond the outer lines
+    whole = [float(f"{a:.6g}"), float(f"{b:.6g}")]
+    if n_rows == 1:
+        return f"give a strip whose middle is within {whole[0]:g}..{whole[1]:g} m"
+    half = 0.5 * (b - a) / (n_rows - 1)  # half a row of the widest strip
+    widest = [float(f"{a - half:.6g}"), float(f"{b + half:.6g}")]
+    return (f"{naming.setting('y_range', widest)} is the widest strip for {n_rows} rows; "
+            f"{naming.use('y_range', whole)} (the whole surface, the default) always fits")
 
 
 # --- texture -------------------------------------------------------------------------------

@@ -66,6 +66,8 @@ __all__ = [
     "MAX_FILE_BYTES",
     "READER_OPTIONS",
     "CAPTIF_PLATE_THRESHOLD",
+    "KNOWN_FORMATS",
+    "measured_spacing",
 ]
 
 #: Length units accepted by ``units``, ``x_units`` and ``z_units``, and their size [m].
@@ -261,7 +263,7 @@ def load_profile(
         _resolve_units(label, _Header(("m", "m"), where="the NetCDF file (metres)"),
                        units=units, x_units=x_units, z_units=z_units)
         return _read_netcdf(path, name)
-    raw = _read(path, fmt=fmt_used, units=units, x_units=x_units, z_units=z_units, dx=opts.dx,
+    raw = _read(path, fmt=fmt, units=units, x_units=x_units, z_units=z_units, dx=opts.dx,
                 max_bytes=max_bytes)
     x, z = raw.x, raw.z
     if x.size == 0:
@@ -283,7 +285,29 @@ def load_profile(
         source=f"{os.path.abspath(path)} ({raw.fmt}{'; ' + raw.units if raw.units else ''})",
         report=report,
         dropouts=dropouts,
+        measured_dx=_positive_or_none(measured_spacing(x)),
     )
+
+
+def _positive_or_none(v):
+    return v if np.isfinite(v) and v > 0 else None
+
+
+def measured_spacing(x) -> float:
+    """The spacing of a measurement [m]: the median step between its distinct positions.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Positions as read [m] (unsorted and repeated positions allowed).
+
+    Returns
+    -------
+    float
+        [m]; NaN with fewer than two distinct positions.
+    """
+    steps = np.diff(np.unique(np.asarray(x, dtype=np.float64)))
+    return float(np.median(steps)) if steps.size else float("nan")
 
 
 # --- files, sizes, formats --------------------------------------------------------------
@@ -363,6 +387,7 @@ def _read(path, *, fmt, units, x_units, z_units, dx, max_bytes) -> _Raw:
     path = Path(path)
     label = str(path)
     _check_file(path, label, max_bytes)
+    guessed = fmt is None
     fmt = detect_format(path) if fmt is None else _format(fmt, label)
     for arg, value in (("units", units), ("x_units", x_units), ("z_units", z_units)):
         if value is not None:
@@ -379,7 +404,7 @@ def _read(path, *, fmt, units, x_units, z_units, dx, max_bytes) -> _Raw:
                                                 z_units=z_units)
             return _Raw(np.arange(z.size) * float(dx), z * zs, fmt, note)
     elif fmt == "surfacetopography":
-        x, z, unit = _read_surfacetopography(path)
+        x, z, unit = _read_surfacetopography(path, guessed=guessed)
         header = _Header((unit, unit), where=f"the file (its unit is {unit})")
     else:
         raise ProfileError(f"{label}: NetCDF profiles are read by load_profile, not read_raw.")
@@ -787,6 +812,7 @@ def _read_netcdf(path, name):
             dx = float(ds.attrs["dx"])
             drop = ds["dropout"].values.astype(bool) if "dropout" in ds.variables else None
             stored_name = str(ds.attrs.get("name", path.stem))
+            measured = float(ds.attrs["measured_dx"]) if "measured_dx" in ds.attrs else None
             source = str(ds.attrs.get("source", ""))
     except ProfileError:
         raise
@@ -799,24 +825,63 @@ def _read_netcdf(path, name):
         source=source or f"{os.path.abspath(path)} (netcdf)",
         report=(CleaningStep("netcdf", 0, "stored clean profile read as it is; cleaning not repeated", z.size),),
         dropouts=drop,
+        measured_dx=measured,
     )
 
 
-def _read_surfacetopography(path):
+#: The formats the readers know, for the message about a file none of them reads.
+KNOWN_FORMATS = (
+    "two-column text/CSV (.txt, .csv, .tsv, .dat, ...), CAPTIF .dat, .npy, NetCDF written "
+    "by rrm_fast (.nc), and the surface formats SurfaceTopography reads (x3p, sdf, sur, "
+    "opd, di, ...)"
+)
+
+
+def read_topography_quietly(path, label, *, guessed=False, fix="give a text, .npy, CAPTIF .dat "
+                            "or NetCDF file"):
+    """``SurfaceTopography.read_topography(path)``, its import and probing kept quiet.
+
+    Importing SurfaceTopography warns about optional parts (mpi4py), and a file no reader
+    takes gives one failure per reader; neither is the user's business. A file whose format
+    was guessed from an unknown suffix is refused in one paragraph naming the known formats
+    and ``fmt``.
+
+    Raises
+    ------
+    rrm_fast.errors.ProfileError
+        The library is missing, or no reader takes the file.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # third-party import warnings (mpi4py, ...)
+        try:
+            from SurfaceTopography import read_topography
+        except ImportError:
+            raise ProfileError(
+                f"{label}: this format is read through the optional SurfaceTopography library, "
+                f"which is not installed: pip install 'rrm_fast[formats]' (or {fix})."
+            ) from None
+        try:
+            return read_topography(str(path))
+        except Exception as exc:
+            if guessed:
+                suffix = Path(path).suffix or "(none)"
+                raise ProfileError(
+                    f"{label}: unknown file format (suffix {suffix}); the known formats are "
+                    f"{KNOWN_FORMATS}. If the file is one of them under another suffix, give "
+                    f"{naming.arg('fmt')} (text, captif, npy, netcdf or surfacetopography)."
+                ) from None
+            reason = " ".join(str(exc).split())
+            if len(reason) > 200:
+                reason = reason[:200] + "..."
+            raise ProfileError(
+                f"{label}: SurfaceTopography cannot read it ({type(exc).__name__}: {reason})."
+            ) from None
+
+
+def _read_surfacetopography(path, guessed=False):
     """Positions, heights (in the file's unit) and that unit (a UNITS key)."""
     label = str(path)
-    try:
-        from SurfaceTopography import read_topography
-    except ImportError:
-        raise ProfileError(
-            f"{label}: this format is read through the optional SurfaceTopography library, "
-            "which is not installed: pip install 'rrm_fast[formats]' (or give a text, .npy, "
-            "CAPTIF .dat or NetCDF file)."
-        ) from None
-    try:
-        topo = read_topography(str(path))
-    except Exception as exc:
-        raise ProfileError(f"{label}: SurfaceTopography cannot read it ({type(exc).__name__}: {exc}).") from None
+    topo = read_topography_quietly(path, label, guessed=guessed)
     unit = getattr(topo, "unit", None)
     if unit is None or str(unit) not in UNITS:
         raise ProfileError(f"{label}: the file does not state a known length unit (got {unit!r}).")

@@ -123,6 +123,11 @@ class Profile:
     dropouts : numpy.ndarray of bool or None
         Optional mask on the uniform grid, True where the height was filled in over a
         laser dropout (used for the ISO 13473-1 segment validity). None: all measured.
+    measured_dx : float or None
+        Spacing of the measurement the heights came from [m], before any resampling to
+        ``dx`` (the median spacing of the file; :func:`~rrm_fast.profiles.load_profile`
+        sets it). It limits the detail the heights hold, so the ISO 13473-1 interval of
+        MPD is chosen from the coarser of it and ``dx``. None (default): ``dx``.
 
     Notes
     -----
@@ -137,6 +142,7 @@ class Profile:
     sha256: str = ""
     report: tuple = ()
     dropouts: np.ndarray | None = field(default=None, repr=False)
+    measured_dx: float | None = None
 
     def __post_init__(self):
         z = real_heights(self.z, "heights", f"Profile {self.name!r}")
@@ -165,6 +171,13 @@ class Profile:
         z.flags.writeable = False
         object.__setattr__(self, "z", z)
         object.__setattr__(self, "dx", dx)
+        measured = dx if self.measured_dx is None else float(self.measured_dx)
+        if not (np.isfinite(measured) and measured > 0):
+            raise ProfileError(
+                f"Profile {self.name!r}: measured_dx = {self.measured_dx!r} is not a positive "
+                "finite spacing [m]; give the measurement's spacing, or None for dx."
+            )
+        object.__setattr__(self, "measured_dx", measured)
         object.__setattr__(self, "report", tuple(self.report))
         if self.dropouts is not None:
             mask = np.array(self.dropouts, dtype=bool, copy=True)
@@ -242,6 +255,7 @@ class Profile:
             "name": self.name,
             "source": self.source,
             "sha256": self.sha256,
+            "measured_dx": self.measured_dx,
             "cleaning": "; ".join(f"{s.name}: {s.touched} ({s.detail})" for s in self.report),
             "Conventions": "CF-1.8",
             "title": f"rrm_fast road profile {self.name}",

@@ -3,8 +3,12 @@
 MPD follows the standard's own processing chain, on top of the cleaned profile:
 
 1. resample to the standard's spacing by averaging the samples in each interval (bins
-   from x = 0): 0.5 mm when the profile's spacing is 0.5 mm or finer, 1.0 mm when it is
-   coarser but at most 1 mm (:func:`iso_spacing`; ``spacing=`` overrides it);
+   from x = 0): 0.5 mm when the profile was measured at 0.5 mm or finer, 1.0 mm when it
+   was measured coarser but at most 1 mm (:func:`iso_spacing`). The measured spacing is
+   :attr:`Profile.measured_dx` (the file's, before any resampling: resampling a 2 mm scan
+   to 0.05 mm adds no detail), or ``dx`` when that is coarser. ``spacing=`` overrides the
+   choice: 0.5 or 1 mm is ISO; any other interval (at least the measured spacing) is
+   computed too and marked non-ISO in ``note``;
 2. spikes (Annex E): both neighbours of a jump of ``alpha * spacing`` or more are replaced
    by linear interpolation;
 3. low-pass filter (Annex D): the 2nd-order Butterworth with its cut-off at 2.4 mm
@@ -42,6 +46,8 @@ __all__ = [
     "texture_measures",
     "mean_profile_depth",
     "iso_spacing",
+    "is_iso_spacing",
+    "detail_spacing",
     "iso_resample",
     "iso_lowpass",
     "segment_msd",
@@ -102,8 +108,9 @@ class TextureMeasures:
     length : float
         Profile length [m].
     spacing : float
-        ISO resampling interval used for MPD [m]: 0.5e-3 or 1e-3 as chosen from ``dx``
-        (:func:`iso_spacing`), or the one given; NaN when no ISO interval applies.
+        Interval MPD was computed at [m]: 0.5e-3 or 1e-3 as chosen from the measured
+        spacing (:func:`iso_spacing`), or the one given (``note`` says when it is not an
+        ISO interval); NaN when no ISO interval applies and none was given.
     msd : tuple of float
         Mean segment depth of every segment [m].
     segment_valid : tuple of bool
@@ -163,11 +170,12 @@ def texture_measures(
     ----------
     profile : Profile
         A cleaned profile on a uniform grid.
-    spacing : float or None
-        ISO resampling interval [m]. None (default): chosen from the profile's spacing
-        (:func:`iso_spacing`: 0.5e-3 when ``dx <= 0.5 mm``, 1e-3 when ``dx <= 1 mm``;
-        coarser profiles get MPD = NaN with a note). A value is used as given and must be
-        at least ``profile.dx``.
+    spacing : float, str or None
+        The interval MPD is computed at [m], or a length with its unit (``"1 mm"``).
+        None (default): chosen from the measured spacing (:func:`iso_spacing`: 0.5e-3
+        when it is at most 0.5 mm, 1e-3 when at most 1 mm; coarser profiles get MPD = NaN
+        with a note). A value is used as given and must be at least the measured spacing;
+        one other than 0.5 or 1 mm is not ISO 13473-1, and ``note`` says so.
     spike_alpha : float or None
         Spike threshold factor alpha [1] on the resampled profile (ISO Annex E); default
         the cleaning's (:class:`~rrm_fast.profiles.CleaningOptions`); None switches spike
@@ -184,7 +192,8 @@ def texture_measures(
     Raises
     ------
     rrm_fast.errors.ProfileError
-        Not a Profile, or a ``spacing`` finer than the profile's or not positive.
+        Not a Profile, or a ``spacing`` finer than the measured spacing or not a
+        positive length.
     """
     if not isinstance(profile, Profile):
         raise ProfileError(f"texture_measures needs a Profile, got {type(profile).__name__}; use load_profile().")
@@ -203,12 +212,18 @@ def texture_measures(
             "slope are taken as 0"
         )
     z = profile.z
-    used = _spacing_for(dx, spacing, profile.name)
+    detail = detail_spacing(profile)
+    used = _spacing_for(detail, _interval(spacing), profile.name, dx)
     if used is None:
         msd, valid, spikes = np.zeros(0), np.zeros(0, bool), float("nan")
         mpd = mpd_std = float("nan")
-        notes.append(f"MPD undefined: {_too_coarse(dx)}")
+        notes.append(f"MPD undefined: {_too_coarse(detail, dx)}")
     else:
+        if not is_iso_spacing(used):
+            notes.append(
+                f"MPD not ISO 13473-1: computed at an interval of {used / 1e-3:.4g} mm "
+                f"({naming.setting('spacing', used)}); ISO 13473-1 uses 0.5 or 1 mm"
+            )
         chain = _iso_chain(profile, used, spike_alpha, max_segment_dropout, max_segment_spikes)
         msd, valid, spikes = chain["msd"], chain["valid"], chain["spike_fraction"]
         mpd, mpd_std = _mean_and_std(msd[valid])
@@ -246,16 +261,33 @@ def texture_measures(
     )
 
 
+def detail_spacing(profile: Profile) -> float:
+    """The spacing that limits a profile's detail [m]: its measured spacing or ``dx``.
+
+    The coarser of :attr:`Profile.measured_dx` (the file's spacing before resampling) and
+    ``dx``: resampling to a finer grid interpolates, it measures nothing new.
+    """
+    return max(float(profile.measured_dx), float(profile.dx))
+
+
+def is_iso_spacing(spacing) -> bool:
+    """Whether ``spacing`` [m] is one of ISO 13473-1's intervals (0.5 or 1 mm)."""
+    return any(abs(float(spacing) - c) <= 1e-9 * c for c in ISO_SPACINGS)
+
+
 def iso_spacing(dx, spacing=None, *, label="profile") -> float:
-    """The ISO 13473-1 resampling interval for a profile of spacing ``dx`` [m].
+    """The MPD interval for a profile measured at spacing ``dx`` [m].
 
     Parameters
     ----------
-    dx : float
-        Profile spacing [m].
-    spacing : float or None
+    dx : float or Profile
+        The measured spacing [m]; given a Profile (or ArealProfile), its
+        :func:`detail_spacing`: the interval is chosen from the data as measured, not as
+        resampled.
+    spacing : float, str or None
         None: 0.5e-3 when ``dx`` is at most 0.5 mm, 1e-3 when it is at most 1 mm. A value
-        [m] is checked (positive, at least ``dx``) and returned.
+        [m] (or a length with its unit, ``"1 mm"``) is checked (positive, at least ``dx``)
+        and returned; one other than 0.5 or 1 mm is not ISO (:func:`is_iso_spacing`).
     label : str
         The profile, for messages.
 
@@ -270,46 +302,81 @@ def iso_spacing(dx, spacing=None, *, label="profile") -> float:
         ``dx`` coarser than 1 mm (no ISO interval applies), or a ``spacing`` that cannot
         be used.
     """
-    used = _spacing_for(dx, spacing, label)
+    if hasattr(dx, "dx"):  # a Profile (or ArealProfile): its measured spacing
+        label = dx.name if label == "profile" else label
+        dx = max(float(getattr(dx, "measured_dx", None) or dx.dx), float(dx.dx))
+    used = _spacing_for(float(dx), _interval(spacing), label)
     if used is None:
-        raise ProfileError(f"{label}: {_too_coarse(dx)}.")
+        raise ProfileError(f"{label}: {_too_coarse(float(dx))}.")
     return used
 
 
-def _too_coarse(dx) -> str:
+def _resampled(detail, dx) -> str:
+    """' (resampled to dx = ... mm, which adds no detail)' when the grid is finer."""
+    if dx is None or dx >= detail * (1 - 1e-9):
+        return ""
+    return f" (resampled to dx = {dx / 1e-3:.4g} mm, which adds no detail)"
+
+
+def _too_coarse(detail, dx=None) -> str:
     return (
-        f"the profile spacing dx = {dx / 1e-3:.4g} mm is coarser than ISO 13473-1 allows for "
-        "MPD (an interval of 0.5 mm, or 1.0 mm for a profile sampled at 1 mm or finer); "
-        f"measure at 1 mm or finer, or {naming.use('spacing', dx)} to compute it anyway (not ISO)"
+        f"the profile was measured at a spacing of {detail / 1e-3:.4g} mm{_resampled(detail, dx)}, "
+        "coarser than ISO 13473-1 allows for MPD (an interval of 0.5 mm, or 1.0 mm for a "
+        "profile measured at 1 mm or finer); measure at 1 mm or finer, or "
+        f"{naming.use('spacing', float(f'{detail:.6g}'))} to compute it anyway (not ISO)"
     )
 
 
-def _spacing_for(dx, spacing, label):
-    """The interval to use [m]; None when ``spacing`` is None and ``dx`` exceeds 1 mm."""
+def _interval(spacing):
+    """``spacing`` as a positive length [m] or None; a string may carry a unit ("1 mm")."""
     if spacing is None:
+        return None
+    value = float("nan")
+    if isinstance(spacing, str):
+        from rrm_fast.errors import ParameterError
+        from rrm_fast.params import quantity
+
+        try:
+            value = quantity(spacing, "m", naming.name("spacing"), "the MPD interval")
+        except ParameterError as exc:
+            raise ProfileError(str(exc)) from None
+    elif not isinstance(spacing, (bool, np.bool_)):
+        try:
+            value = float(spacing)
+        except (TypeError, ValueError):
+            pass
+    if not (np.isfinite(value) and value > 0):
+        examples = naming.choose("0.0005 or 0.001 [m], or a length such as '1 mm'",
+                                 cli="0.5 or 1 [mm]", config="0.0005 or 0.001 [m], or \"1 mm\"")
+        raise ProfileError(
+            f"{naming.setting('spacing', spacing)}: the MPD interval must be a positive length "
+            f"(ISO 13473-1: {examples}; another interval gives an MPD marked not ISO)."
+        )
+    return value
+
+
+def _spacing_for(detail, value, label, dx=None):
+    """The interval to use [m]; None when ``value`` is None and ``detail`` exceeds 1 mm.
+
+    ``detail`` is the measured spacing (:func:`detail_spacing`), ``value`` the interval
+    asked for (:func:`_interval`), ``dx`` the grid's spacing (for the message).
+    """
+    if value is None:
         for candidate in ISO_SPACINGS:
-            if dx <= candidate * (1 + 1e-9):
+            if detail <= candidate * (1 + 1e-9):
                 return candidate
         return None
-    try:
-        value = float(spacing)
-    except (TypeError, ValueError):
-        value = float("nan")
-    if not (np.isfinite(value) and value > 0):
-        raise ProfileError(
-            f"{naming.setting('spacing', spacing)} must be a positive interval "
-            f"[{naming.length_unit()}] (ISO: {naming.choose('0.0005 or 0.001', cli='0.5 or 1')})."
-        )
-    if value < dx * (1 - 1e-9):
-        fits = [c for c in ISO_SPACINGS if dx <= c * (1 + 1e-9)]
+    if value < detail * (1 - 1e-9):
+        fits = [c for c in ISO_SPACINGS if detail <= c * (1 + 1e-9)]
         fix = (f"{naming.use('spacing', fits[0])} (ISO allows 0.5 or 1.0 mm)" if fits
-               else f"{naming.use('spacing', dx)} (coarser than ISO allows)")
+               else f"{naming.use('spacing', float(f'{detail:.6g}'))} (coarser than ISO allows)")
         auto = naming.choose(f"{naming.use('spacing', None)} to choose it from the data",
                              cli=f"leave out {naming.name('spacing')} to choose it from the data",
                              config="leave out spacing: to choose it from the data")
         raise ProfileError(
-            f"{label}: the profile spacing dx = {dx / 1e-3:.4g} mm is coarser than the ISO interval "
-            f"{naming.setting('spacing', value)}; {fix}, {auto}, or use a finer profile."
+            f"{label}: the profile was measured at a spacing of {detail / 1e-3:.4g} mm"
+            f"{_resampled(detail, dx)}, coarser than the interval "
+            f"{naming.setting('spacing', value)}; {fix}, {auto}, or use a finer measurement."
         )
     return value
 
@@ -376,7 +443,7 @@ def mean_profile_depth(
     spike_fraction : float
         Fraction of resampled values that were spikes [1].
     """
-    used = iso_spacing(profile.dx, spacing, label=profile.name)
+    used = iso_spacing(detail_spacing(profile), spacing, label=profile.name)
     chain = _iso_chain(profile, used, spike_alpha, max_segment_dropout, max_segment_spikes)
     mpd, mpd_std = _mean_and_std(chain["msd"][chain["valid"]])
     return mpd, mpd_std, chain["msd"], chain["valid"], chain["spike_fraction"]
@@ -440,7 +507,7 @@ def iso_resample(z, dx, spacing, *, label="profile"):
     """
     ratio = spacing / dx
     if ratio < 1 - 1e-9:
-        _spacing_for(dx, spacing, label)  # raises, naming the fix
+        _spacing_for(dx, float(spacing), label)  # raises, naming the fix
     n = z.size
     if abs(ratio - round(ratio)) <= 1e-9 * ratio:
         # Whole number of samples per interval: exact integer binning.

@@ -123,6 +123,13 @@ def _workers_at(p) -> int:
 def main(argv=None) -> int:
     """Run the command line; returns the exit status (see the module docstring)."""
     args = build_parser().parse_args(argv)
+    from rrm_fast.profiles import naming
+
+    with naming.interface("cli"):  # messages name flags (a config's, its YAML keys)
+        return _main(args)
+
+
+def _main(args) -> int:
     from rrm_fast.errors import RRMError
 
     from . import store
@@ -146,7 +153,7 @@ def main(argv=None) -> int:
         if args.dry_run:
             if p.scheduler.startswith("tcp://"):  # the estimate is for its workers
                 p.use_scheduler_workers(_workers_at(p))
-            print(p.describe())
+            print(p.describe(fresh=args.fresh, overwrite=args.overwrite))
             if p.scheduler.startswith("tcp://"):
                 print(f"scheduler: {p.scheduler} answers with {p.reported_workers} "
                       "worker(s)")
@@ -167,7 +174,9 @@ def main(argv=None) -> int:
         err(_paragraph(f"rrm_fast.sweep: cluster lost: {exc}"))
         return 3
     except store.StorageError as exc:
-        err(_paragraph(f"rrm_fast.sweep: cannot write: {exc}"))
+        text = str(exc)  # "cannot write the CSV file ...": the prefix says it once
+        text = text[len("cannot write "):] if text.startswith("cannot write ") else text
+        err(_paragraph(f"rrm_fast.sweep: cannot write: {text}"))
         return 4
     except store.OutputBusyError as exc:
         err(_paragraph(f"rrm_fast.sweep: output busy: {exc}"))

@@ -1081,23 +1081,29 @@ def _axis_values(name, spec, max_cells=DEFAULT_MAX_CELLS):
     )
 
 
-def _point_columns(rows, where, axis_names):
+def _point_columns(rows, where, axis_names, lines=None):
+    """``rows`` (dicts) as columns; ``lines``: each row's line in a CSV file, for messages
+    (the header is line 1), else rows are located as ``where[i]``."""
+    def at(i):
+        return f"{where}[{i}]" if lines is None else f"{where}, line {lines[i]}"
+
     if len(rows) == 0:
         raise ValueError(f"{where} is empty: give at least one point.")
     keys = list(rows[0])
     for name in keys:
         if name not in PARAMETERS:
-            raise ValueError(f"{where}[0]: {_unknown(name, PARAMETERS, 'parameter')}")
+            head = at(0) if lines is None else f"{where}, line 1 (the header)"
+            raise ValueError(f"{head}: {_unknown(name, PARAMETERS, 'parameter')}")
         if name in axis_names:
             raise ValueError(f"{where}: {name} is both a sweep axis and in points; keep one.")
     columns = {k: [] for k in keys}
     for i, row in enumerate(rows):
         if list(row) != keys and set(row) != set(keys):
-            raise ValueError(f"{where}[{i}] has keys {excerpt(sorted(map(str, row)))} but the "
+            raise ValueError(f"{at(i)} has keys {excerpt(sorted(map(str, row)))} but the "
                              f"first point has {excerpt(sorted(map(str, keys)))}: every point "
                              "must set the same parameters.")
         for k in keys:
-            columns[k].append(to_si(k, row[k], f"{where}[{i}].{k}"))
+            columns[k].append(to_si(k, row[k], f"{at(i)}: {k}" if lines else f"{at(i)}.{k}"))
     return columns
 
 
@@ -1105,21 +1111,24 @@ def _read_points_csv(path, axis_names, max_rows=DEFAULT_MAX_CELLS):
     if not path.is_file():
         raise ConfigError(f"points: the CSV file {str(path)!r} does not exist; give a path "
                           "relative to the config file.")
-    rows = []
+    rows, lines = [], []
     try:
-        _read_rows(path, rows, max_rows)
+        _read_rows(path, rows, max_rows, lines)
     except (csv.Error, UnicodeDecodeError, OSError) as exc:
         raise ConfigError(f"points: cannot read the CSV file {str(path)!r}: {_clip(exc)}. "
                           "Give a CSV file with a header of parameter names.") from None
     try:
-        return _point_columns(rows, f"points ({path.name})", axis_names)
+        return _point_columns(rows, f"points ({path.name})", axis_names, lines)
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
 
 
-def _read_rows(path, rows, max_rows):
+def _read_rows(path, rows, max_rows, lines=None):
     with open(path, newline="") as f:
-        for r in csv.DictReader(f):
+        reader = csv.DictReader(f)
+        for r in reader:
+            if lines is not None:  # the line the row ends on (1: the header)
+                lines.append(reader.line_num)
             if len(rows) == max_rows:  # stop reading: the grid would be over the limit
                 raise ConfigError(
                     f"points: {str(path)!r} has more than {max_rows:,} rows, more than the "

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from rrm_fast.errors import ConfigError, RRMError
+from rrm_fast.profiles import naming
 
 from . import hpc, store
 from .config import load_config
@@ -88,6 +89,7 @@ class Plan:
     probed: bool = False
     sections: dict = field(default_factory=dict)  # store.section_hashes
     reported_workers: int | None = None  # what a tcp:// scheduler said (use_scheduler_workers)
+    probe_cell: int | None = None  # the cell the probe timed (it warms up the workers)
 
     @property
     def n_workers_estimate(self) -> int:
@@ -116,14 +118,34 @@ class Plan:
         return make_tasks(self.grid, cells, self.costs, self.target,
                           CELL_OVERHEAD_SECONDS * self.throughput)
 
+    def runs_in_process(self, tasks) -> bool:
+        """Whether ``tasks`` run in this process (no cluster is started for them).
+
+        ``synchronous`` always; ``local`` when their estimated compute on the threads
+        it would use is below ``execution.in_process_seconds``.
+        """
+        if self.scheduler == "synchronous":
+            return True
+        return (self.scheduler == "local"
+                and self.in_process_estimate(tasks) < self.config.execution.in_process_seconds)
+
+    def in_process_estimate(self, tasks) -> float:
+        """Compute time of ``tasks`` on the threads a local run would use [s]."""
+        return sum(t.cost for t in tasks) / self.throughput / self._local_threads(tasks)
+
+    def _local_threads(self, tasks) -> int:
+        return min(self.workers or os.cpu_count() or 1, max(len(tasks), 1))
+
     def estimated_seconds(self, cells=None) -> float:
         """Compute time of ``cells`` (default all) on the plan's workers [s]."""
         costs = self.costs if cells is None else self.costs[cells]
         total = float(costs.sum()) / self.throughput + CELL_OVERHEAD_SECONDS * costs.size
         return total / self.n_workers_estimate
 
-    def describe(self) -> str:
-        """What ``--dry-run`` prints: grid size, tasks, element-steps, estimated time."""
+    def describe(self, fresh=False, overwrite=False) -> str:
+        """What ``--dry-run`` prints: grid size, tasks, element-steps, estimated time,
+        and what a run (with ``fresh`` / ``overwrite``) would do with an existing
+        checkpoint or output."""
         g = self.grid
         tasks = self.tasks_for(np.arange(g.n_cells))
         total = float(self.costs.sum())
@@ -134,6 +156,14 @@ class Plan:
                    " (the scheduler reports none yet)")
         how = ("measured by a timed probe of one cell here" if self.probed
                else "a fixed figure: no cell could be timed")
+        if self.runs_in_process(tasks):
+            start = "; the run goes in this process: no cluster to start"
+        elif self.scheduler == "local":
+            start = "; plus a few seconds of cluster start-up"
+        elif self.scheduler in hpc.JOBQUEUE:
+            start = "; plus the jobs' wait in the batch queue and their start-up"
+        else:  # a running tcp:// cluster
+            start = ""
         sizes = " x ".join(f"{d} {n}" for d, n in zip(g.dims, g.shape))
         mu = f" x mu_loc {g.n_mu} (in each kernel call)" if g.mu is not None else ""
         lines = [
@@ -145,21 +175,54 @@ class Plan:
             + (f" x {g.runs_per_cell:g} simulations per cell for the self-heating balance, "
                "an estimate" if g.self_heating is not None else "") + ", from prepare())",
             f"estimated run time: {self.estimated_seconds():.3g} s of compute on {w} "
-            f"worker(s){src} at {self.throughput:.3g} element-steps/s per worker ({how}), plus "
-            "a few seconds of cluster start-up",
+            f"worker(s){src} at {self.throughput:.3g} element-steps/s per worker ({how}); "
+            "kernel time only, scaled from that one cell (cells of other sizes, kinematics "
+            "or rubber can run slower), without numba compilation (tens of seconds on a "
+            f"cold cache) and without writing the file{start}",
             f"output: {self.output}",
         ]
         if self.invalid:
             lines.append(f"cells that will fail (rejected by prepare): {len(self.invalid)}; "
                          f"first: {self.invalid.first()}")
-        foreign = store.foreign_output(self.output, self.key, self.sections)
-        if foreign:
-            lines.append(f"note: {foreign}: a run refuses it unless --overwrite or --fresh")
+        lines += self._existing_notes(fresh, overwrite)
         seconds = self.estimated_seconds()
         if seconds > LARGE_RUN_SECONDS:
             lines.append(f"note: a long run (about {_duration(seconds)} of compute); the "
                          "checkpoint keeps finished tasks, so it can be stopped and resumed")
         return "\n".join(lines)
+
+    def _existing_notes(self, fresh, overwrite) -> list:
+        """What a run would do with an existing checkpoint and output (as execute does)."""
+        notes = []
+        ck = store.Checkpoint(self.output, self.key, self.sections).inspect()
+        if ck is not None:
+            state, text = ck
+            if fresh:
+                notes.append(f"note: {text}: {_flag('fresh')} given, a run discards it and "
+                             "computes every cell")
+            elif state == "ours":
+                notes.append(f"note: {text}: a run resumes it, computing only the missing "
+                             f"cells ({_flag('fresh')} starts over)")
+            else:
+                notes.append(f"note: {text}: a run refuses it unless {_flag('fresh')}")
+                return notes  # the run stops there: the output does not matter
+        foreign = store.foreign_output(self.output, self.key, self.sections)
+        if foreign:
+            if fresh or overwrite:
+                given = _flag("fresh" if fresh else "overwrite")
+                notes.append(f"note: {foreign}: {given} given, a run replaces it")
+            elif ck is not None:  # this sweep's checkpoint: resumed, then written there
+                notes.append(f"note: {foreign}: a run resuming this sweep's checkpoint "
+                             "replaces it")
+            else:
+                notes.append(f"note: {foreign}: a run refuses it unless "
+                             f"{_flag('overwrite')} or {_flag('fresh')}")
+        return notes
+
+
+def _flag(option: str) -> str:
+    """A switch of :func:`execute` as the interface names it: ``--fresh`` / ``fresh=True``."""
+    return naming.choose(f"{option}=True", cli=f"--{option}")
 
 
 @dataclass
@@ -198,6 +261,7 @@ class Outcome:
             f"{self.computed_tasks} task(s) computed ({self.computed_cells} cells), "
             f"{self.restored_cells} cells restored from the checkpoint; "
             f"{self.wall_seconds:.1f} s wall, {self.compute_seconds:.1f} s of kernel time"
+            " (compiled before timing)"
             + (f" on {self.workers} worker(s); scheduling gaps between tasks "
                f"{100 * self.scheduling_share:.1f} % of the kernel time, workers busy "
                f"{100 * self.busy_fraction:.1f} % of the compute phase (the rest: first-task "
@@ -251,28 +315,31 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     rrm_fast.errors.RRMError
         Any invalid input, before anything is computed.
     """
-    cfg = load_config(config, max_cells=max_cells)
+    with naming.interface("config"):  # a config's messages name its YAML keys
+        cfg = load_config(config, max_cells=max_cells)
     if scheduler is not None:
         from .config import Execution
 
         try:
             Execution(scheduler=scheduler)
         except Exception as exc:
-            raise ConfigError(f"--scheduler: {exc.errors()[0]['msg'][len('Value error, '):]}"
+            flag = naming.choose(f"scheduler={scheduler!r}", cli="--scheduler")
+            raise ConfigError(f"{flag}: {exc.errors()[0]['msg'][len('Value error, '):]}"
                               ) from None
         cfg.execution.scheduler = scheduler
     try:  # the jobqueue keys of the scheduler that runs (cores and memory given)
         hpc.check_options(cfg.execution.scheduler, cfg.execution.jobqueue, complete=True)
     except ValueError as exc:
-        raise ConfigError(str(exc) if scheduler is None else f"--scheduler {scheduler}: {exc}"
-                          ) from None
+        flag = naming.choose(f"scheduler={scheduler!r}", cli=f"--scheduler {scheduler}")
+        raise ConfigError(str(exc) if scheduler is None else f"{flag}: {exc}") from None
     if workers is not None:
         from .config import MAX_WORKERS
 
+        named = naming.choose(f"workers={workers!r}", cli=f"--workers {workers}")
         if int(workers) < 1:
-            raise ConfigError(f"workers = {workers!r}: give at least 1 worker.")
+            raise ConfigError(f"{named}: give at least 1 worker.")
         if int(workers) > MAX_WORKERS:
-            raise ConfigError(f"workers = {workers!r}: at most {MAX_WORKERS} worker processes.")
+            raise ConfigError(f"{named}: at most {MAX_WORKERS} worker processes.")
         cfg.execution.workers = int(workers)
     if store_profiles is not None:
         cfg.store_profiles = bool(store_profiles)
@@ -283,7 +350,8 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
     out = Path(output).resolve() if output is not None else cfg.output_path
     cfg.output = str(out)
     store.check_writable(out)
-    profiles = resolve_profiles(cfg)
+    with naming.interface("config"):  # a profile entry's options are YAML keys
+        profiles = resolve_profiles(cfg)
     try:
         cfg.check_size(len(profiles))
     except ValueError as exc:
@@ -296,7 +364,7 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
              cfg.execution.workers, cfg.store_profiles,
              sections=store.section_hashes(cfg.resolved(), profiles))
     if probe:
-        p.throughput, p.probed = _probe(grid, costs, invalid)
+        p.throughput, p.probed, p.probe_cell = _probe(grid, costs, invalid)
     p.size_tasks()
     return p
 
@@ -319,7 +387,7 @@ def _probe(grid, costs, invalid):
     simulation (a self-heating cell counts ``grid.runs_per_cell`` of them).
     """
     if not (costs > 0).any():
-        return THROUGHPUT, False
+        return THROUGHPUT, False, None
     small = np.where(costs <= PROBE_COST, costs, 0.0)  # (one temporary the size of costs)
     cell = int(np.argmax(small))
     if small[cell] <= 0.0:  # no valid cell is small: the cheapest one
@@ -335,7 +403,7 @@ def _probe(grid, costs, invalid):
             warnings.simplefilter("ignore")
             setup = prepare_cell(prof.z, prof.dx, params)
     except RRMError:
-        return THROUGHPUT, False
+        return THROUGHPUT, False, None
     seconds = math.inf
     for _ in range(3):  # best of three: a busy machine should not shrink the tasks
         t0 = time.perf_counter()
@@ -344,8 +412,39 @@ def _probe(grid, costs, invalid):
             run_cell(setup)
         seconds = min(seconds, time.perf_counter() - t0)
     if seconds <= 0:
-        return THROUGHPUT, False
-    return costs[cell] / grid.runs_per_cell / seconds, True
+        return THROUGHPUT, False, cell
+    return costs[cell] / grid.runs_per_cell / seconds, True, cell
+
+
+def _warm_cell(z, dx, params):
+    """Compile (or load) the kernels one cell of this grid uses, in this process.
+
+    :func:`warm_up` compiles the plain line kernel only; an areal strip or Prony arms
+    use others, whose compilation would otherwise count as the first task's kernel time.
+    """
+    from .grid import prepare_cell, run_cell
+
+    warm_up()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            run_cell(prepare_cell(z, dx, params))
+        except RRMError:  # the probe cell failed: the first task compiles instead
+            pass
+
+
+def _warm_args(p: Plan):
+    """(z, dx, params) of the plan's probe cell, or None without one."""
+    if p.probe_cell is None:
+        return None
+    i, params = p.grid.cell(p.probe_cell)
+    prof = p.grid.profiles[i].profile
+    return prof.z, prof.dx, params
+
+
+def _warm_here(p: Plan) -> None:
+    args = _warm_args(p)
+    warm_up() if args is None else _warm_cell(*args)
 
 
 def _progress(total, quiet, restored):
@@ -398,7 +497,9 @@ def _connect(address, timeout):
         raise ConfigError(
             f"no dask scheduler answers at {address} (waited {timeout:g} s: "
             f"{type(exc).__name__}). Start one (dask scheduler; dask worker {address}), "
-            "fix --scheduler / execution.scheduler, or use --scheduler local."
+            + naming.choose("fix scheduler= / execution.scheduler, or use scheduler='local'.",
+                            cli="fix --scheduler / execution.scheduler, or use --scheduler "
+                                "local.")
         ) from None
 
 
@@ -448,7 +549,7 @@ def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress
     g = p.grid
     log(f"running in this process: {n} thread(s) (estimated compute {estimate:.2g} s, "
         "below execution.in_process_seconds)")
-    warm_up()
+    _warm_here(p)  # compile before the clock starts (the probe usually did)
     t0 = time.perf_counter()
     pool = ThreadPoolExecutor(n, thread_name_prefix="rrm-sweep")
     try:
@@ -485,13 +586,11 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         The scheduler was lost, or the cluster had no worker for NO_WORKERS_SECONDS.
     """
     g = p.grid
-    n_local = min(p.workers or os.cpu_count() or 1, max(len(tasks), 1))
-    estimate = sum(t.cost for t in tasks) / p.throughput / n_local  # [s] on n_local threads
-    if p.scheduler == "local" and estimate < p.config.execution.in_process_seconds:
-        return _run_threads(p, tasks, n_local, estimate, on_result, on_task_error, progress,
-                            log)
+    if p.scheduler == "local" and p.runs_in_process(tasks):
+        return _run_threads(p, tasks, p._local_threads(tasks), p.in_process_estimate(tasks),
+                            on_result, on_task_error, progress, log)
     if p.scheduler == "synchronous":
-        warm_up()
+        _warm_here(p)
         t0 = time.perf_counter()
         for t in tasks:
             prof = g.profiles[t.profile].profile
@@ -538,7 +637,8 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                 if "://" in p.scheduler:
                     log(f"connected to {p.scheduler}: {n_workers} worker(s)")
                 try:  # compile before the clock starts: the phase times scheduling
-                    client.run(warm_up)
+                    args = _warm_args(p)
+                    client.run(warm_up) if args is None else client.run(_warm_cell, *args)
                 except Exception:  # a worker lost meanwhile compiles on its first task
                     if _connection_lost(client):
                         raise
@@ -749,6 +849,8 @@ def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     if tasks and p.scheduler.startswith("tcp://"):
         # a dead address is reported before a progress bar is drawn
         _connect(p.scheduler, p.config.execution.connect_timeout).close()
+    if tasks and p.scheduler in hpc.JOBQUEUE:  # so is a missing qsub / sbatch
+        hpc.check_submit(p.scheduler)
     progress = _progress(len(tasks), quiet, restored)
     try:
         n_workers, phase = (_run_tasks(p, tasks, on_result, on_task_error, progress, log)

@@ -313,7 +313,7 @@ def _resolve_profiles(config) -> list[SweepProfile]:
         if entry.spacing is not None:  # an interval this profile cannot use: say so now
             for sp in out[first:]:
                 try:
-                    iso_spacing(sp.profile.dx, entry.spacing,
+                    iso_spacing(sp.profile, entry.spacing,  # its measured spacing
                                 label=f"{where}.spacing ({sp.profile.name})")
                 except ProfileError as exc:
                     raise ConfigError(str(exc)) from None

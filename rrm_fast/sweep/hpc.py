@@ -212,12 +212,8 @@ def make_cluster(scheduler: str, options: dict, *, dry_run=False):
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
     cls = cluster_class(scheduler)
-    submit = cls.job_cls.submit_command
-    if not dry_run and shutil.which(shlex.split(submit)[0]) is None:
-        raise ConfigError(
-            f"execution.scheduler {scheduler}: {submit} is not on PATH, so no job can be "
-            f"submitted: run the sweep where {scheduler} jobs are submitted (a login node), "
-            "or use --scheduler local.")
+    if not dry_run:
+        check_submit(scheduler)
     kwargs = dict(options)
     kwargs["scheduler_options"] = {"dashboard_address": ":0",
                                    **(options.get("scheduler_options") or {})}
@@ -228,6 +224,19 @@ def make_cluster(scheduler: str, options: dict, *, dry_run=False):
         text = " ".join(str(exc).split())
         raise ConfigError(f"execution.jobqueue: dask_jobqueue.{cls.__name__} refuses the "
                           f"options: {text[:400]}") from None
+
+
+def check_submit(scheduler: str) -> None:
+    """Raise ConfigError if the batch system's submit command (qsub, sbatch, ...) is not
+    on PATH: no job could be submitted."""
+    submit = cluster_class(scheduler).job_cls.submit_command
+    if shutil.which(shlex.split(submit)[0]) is None:
+        from rrm_fast.profiles import naming
+
+        raise ConfigError(
+            f"execution.scheduler {scheduler}: {submit} is not on PATH, so no job can be "
+            f"submitted: run the sweep where {scheduler} jobs are submitted (a login node), "
+            "or use " + naming.choose("scheduler='local'", cli="--scheduler local") + ".")
 
 
 def describe_jobs(p) -> str:

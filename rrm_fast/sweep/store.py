@@ -39,6 +39,7 @@ import yaml
 
 from rrm_fast import __version__, metadata
 from rrm_fast.errors import ConfigError, RRMError
+from rrm_fast.profiles import naming
 
 from .grid import (CELL_FLOATS, CELL_INTS, HEATING_FLOATS, HEATING_INTS, MU_FLOATS,
                    ROW_FLOATS, ROW_MU_FLOATS)
@@ -255,8 +256,18 @@ def check_output(path: Path, key: str, sections: dict | None = None) -> None:
     :func:`foreign_output`); the caller skips it with ``overwrite`` or ``fresh``."""
     why = foreign_output(path, key, sections)
     if why is not None:
-        raise ConfigError(f"{why}: pass --overwrite (or overwrite=True) to replace it, or "
-                          "--fresh, or choose another output with --output.")
+        raise ConfigError(f"{why}: " + naming.choose(
+            "pass overwrite=True to replace it, or fresh=True, or choose another output "
+            "with output=.",
+            cli="pass --overwrite to replace it, or --fresh, or choose another output with "
+                "--output."))
+
+
+def _discard_hint() -> str:
+    """How to discard a checkpoint, worded for the interface the message reaches."""
+    return naming.choose("Rerun with fresh=True to discard it, or choose another output.",
+                         cli="Rerun with --fresh to discard it, or choose another output "
+                             "with --output.")
 
 
 class CellResults:
@@ -531,25 +542,54 @@ class Checkpoint:
                     f"the checkpoint {str(self.dir)!r} has an unreadable manifest.json "
                     f"({why}) and none of its {len(shards)} shard(s) carries this sweep's key "
                     f"({self.key[:12]}...): it was written by another sweep or is damaged. "
-                    "Rerun with --fresh (or fresh=True) to discard it, or choose another "
-                    "output.")
+                    + _discard_hint())
             self._write_manifest()
             self.problems.append(f"the checkpoint's manifest.json was unreadable ({why}); "
                                  "rebuilt it from the shards, which carry this sweep's key")
         elif found != self.key:
-            changed = changed_sections(self._manifest_sections(), self.sections)
-            what = (f"{', '.join(changed)} changed; key {str(found)[:12]}..., this one "
-                    f"{self.key[:12]}..." if changed else
-                    f"key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
-                    "profiles or the rrm_fast version changed")
             raise ConfigError(
                 f"the checkpoint {str(self.dir)!r} was written by a different sweep "
-                f"({what}). Rerun with --fresh (or fresh=True) to discard it, or choose "
-                "another output."
+                f"({self._mismatch(found)}). " + _discard_hint()
             )
         for tmp in self.dir.glob(".tmp-*.npz"):  # a run killed while saving
             tmp.unlink(missing_ok=True)
         return self._load(shards, n_cells, n_mu)
+
+    def _mismatch(self, found) -> str:
+        """What differs between the manifest's sweep (key ``found``) and this one."""
+        changed = changed_sections(self._manifest_sections(), self.sections)
+        return (f"{', '.join(changed)} changed; key {str(found)[:12]}..., this one "
+                f"{self.key[:12]}..." if changed else
+                f"key {str(found)[:12]}..., this one {self.key[:12]}...: the config, the "
+                "profiles or the rrm_fast version changed")
+
+    def inspect(self) -> tuple[str, str] | None:
+        """What a run would find here, without changing anything (for ``--dry-run``).
+
+        Returns
+        -------
+        (state, text) or None
+            None when there is no finished work; else ``state`` is ``"ours"`` (a run
+            resumes it), ``"other"`` (written by a different sweep: refused unless
+            fresh) or ``"unreadable"`` (a manifest that cannot be read: the shards' keys
+            decide), and ``text`` a clause naming the directory and what it holds.
+        """
+        if not self.has_results:
+            return None
+        shards = sorted(self.dir.glob("cells-*.npz"))
+        ours = [p for p in shards if _tag(p) == self.key[:KEY_TAG]]
+        where = f"the checkpoint {str(self.dir)!r}"
+        found, why = self._manifest_key()
+        if found is None:
+            if ours:
+                return "ours", (f"{where} holds {len(ours)} finished task(s) of this sweep "
+                                f"(its manifest.json is unreadable: {why}; rebuilt on resume)")
+            return "other", (f"{where} has an unreadable manifest.json ({why}) and none of "
+                             f"its {len(shards)} shard(s) carries this sweep's key")
+        if found != self.key:
+            return "other", (f"{where} holds {len(shards)} finished task(s) of a different "
+                             f"sweep ({self._mismatch(found)})")
+        return "ours", f"{where} holds {len(ours)} finished task(s) of this sweep"
 
     def _manifest_key(self):
         """(the manifest's key, None) or (None, why it cannot be read)."""
@@ -720,14 +760,15 @@ def _texture(sp) -> dict:
 
 
 def _line_texture(profile, sp) -> dict:
-    from rrm_fast.profiles import texture_measures
+    from rrm_fast.profiles import naming, texture_measures
 
     nan = dict.fromkeys(TEXTURE, np.nan)
     try:
-        t = texture_measures(profile, spacing=sp.spacing, spike_alpha=sp.spike_alpha)
+        with naming.interface("config"):  # its notes name the entry's keys (spacing: ...)
+            t = texture_measures(profile, spacing=sp.spacing, spike_alpha=sp.spike_alpha)
     except RRMError as exc:  # too short for an ISO segment, flat, ...: say why
         return {**nan, "texture_note": f"texture measures undefined: {exc}"}
-    note = ""
+    note = t.note  # e.g. an MPD at an interval that is not ISO 13473-1's
     if not np.isfinite(t.mpd):
         note = (f"MPD undefined: none of its {t.n_segments} segments of 100 mm is valid "
                 f"(spike ratio {100 * t.spike_fraction:.1f} %, dropout ratio "
@@ -735,7 +776,7 @@ def _line_texture(profile, sp) -> dict:
                 f"spike_alpha = {sp.spike_alpha} may be too strict for this texture "
                 "(chipseal: 6)")
         if t.note and "segments" not in t.note:
-            note = f"MPD undefined: {t.note}"
+            note = t.note  # says "MPD undefined: ..." itself
     return {"mpd": t.mpd, "etd": t.etd, "rsk": t.rsk, "rms_slope": t.rms_slope,
             "texture_note": note, "mpd_spacing": t.spacing}
 
@@ -965,6 +1006,10 @@ def to_csv(ds, path) -> Path:
     for c in ds.coords:
         if ds[c].ndim == 0:
             frame[c] = ds[c].values.item()
+    if not path.parent.is_dir():  # (the free space would not be the reason)
+        raise StorageError(f"cannot write the CSV file {str(path)!r}: its directory "
+                           f"{str(path.parent)!r} does not exist; create it or choose "
+                           "another path.")
     try:
         with replacing(path, _output_tmp(path)) as tmp:
             frame.to_csv(tmp)

@@ -49,7 +49,7 @@ def test_plot_subcommand_writes_one_figure(result_file, tmp_path, capsys):
 @pytest.mark.parametrize("args, message", [
     (["missing.nc"], "does not exist"),
     (["plot", "crr-measured", "{result}"], "needs measured values"),
-    (["{result}", "--sel", "Q=1"], "not a dimension"),
+    (["{result}", "--sel", "Q=1"], "--sel Q is not a swept parameter"),
     (["{result}", "--sel", "K"], "NAME=VALUE"),
     (["plot", "crr-t", "{result}", "--profile", "nope"], "not in the result"),
     (["{result}", "--measured", "{result}.csv", "--column", "x"], "does not exist"),

@@ -177,7 +177,7 @@ def test_strip_rows_at_the_tread_row_centres():
     np.testing.assert_allclose(middle.z[1], z[10])  # the middle row of 21 at y = 5 mm
     whole = p.strip(21)
     np.testing.assert_allclose(whole.z, z, rtol=1e-12)
-    with raises(ProfileError, match="reach outside the measured rows"):
+    with raises(ProfileError, match="reach beyond the surface"):
         p.strip(4, width=0.02)
     with raises(ProfileError, match="n_rows = 0"):
         p.strip(0)

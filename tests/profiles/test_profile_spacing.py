@@ -69,9 +69,9 @@ def test_the_interval_is_chosen_from_the_spacing():
     assert iso_spacing(5e-5) == 0.5e-3 and iso_spacing(0.5e-3) == 0.5e-3
     assert iso_spacing(0.7e-3) == 1e-3 and iso_spacing(1e-3 * (1 + 1e-12)) == 1e-3
     assert iso_spacing(2e-3, 2e-3) == 2e-3  # given: used as it is
-    with raises(ProfileError, match="dx = 2 mm is coarser than ISO 13473-1 allows .* spacing=0.002"):
+    with raises(ProfileError, match="measured at a spacing of 2 mm, coarser than ISO 13473-1 allows .* spacing=0.002"):
         iso_spacing(2e-3)
-    with raises(ProfileError, match=r"spacing=-1 must be a positive interval \[m\]"):
+    with raises(ProfileError, match=r"spacing=-1: the MPD interval must be a positive length"):
         iso_spacing(1e-4, -1.0)
     p = sine_profile(0.3, 0.7e-3, amplitude=1e-4, wavelength=20e-3)
     assert texture_measures(p).spacing == 1e-3
@@ -82,7 +82,7 @@ def test_coarser_than_1_mm_keeps_the_other_measures():
     p = sine_profile(0.6, 2e-3, amplitude=1e-3, wavelength=40e-3)
     t = texture_measures(p)
     assert np.isnan(t.mpd) and np.isnan(t.spacing) and t.n_segments == 0
-    assert_in(t.note, "MPD undefined: the profile spacing dx = 2 mm is coarser than ISO 13473-1 allows")
+    assert_in(t.note, "MPD undefined: the profile was measured at a spacing of 2 mm, coarser than ISO 13473-1 allows")
     assert t.rq == pytest.approx(1e-3 / np.sqrt(2), rel=1e-3) and np.isfinite(t.rsk)
     assert np.isfinite(t.rms_slope) and np.isfinite(t.rku)
     with raises(ProfileError, match="coarser than ISO 13473-1 allows"):
@@ -150,15 +150,15 @@ def test_exit_status_of_a_mix(tmp_path, capsys):
 
 def test_spacing_errors_speak_the_interface(tmp_path, capsys):
     p = sine_profile(0.3, 1e-3, amplitude=1e-4, wavelength=20e-3)
-    with raises(ProfileError, match=r"coarser than the ISO interval spacing=0\.0005; pass spacing=0\.001 "
+    with raises(ProfileError, match=r"coarser than the interval spacing=0\.0005; pass spacing=0\.001 "
                                     r"\(ISO allows 0\.5 or 1\.0 mm\), pass spacing=None"):
         texture_measures(p, spacing=0.5e-3)
     path = tmp_path / "p.npy"
     np.save(path, p.z * 1e3)
-    assert main([str(path), "--dx", "1", "--spacing", "0.5"]) == 1
+    assert main([str(path), "--dx", "1", "--spacing", "0.5"]) == 2  # a bad option value
     err = capsys.readouterr().err
     assert err.startswith("error: ")
-    assert_in(err, "p.npy: the profile spacing dx = 1 mm is coarser than the ISO interval "
+    assert_in(err, "p: the profile was measured at a spacing of 1 mm, coarser than the interval "
                    "--spacing 0.5; pass --spacing 1", "leave out --spacing")
     assert "spacing=" not in err
 

@@ -112,7 +112,7 @@ def test_resample_bins():
     assert bins[4] == 0 and bins[5] == 1
     zr2, _ = iso_resample(np.arange(10, dtype=float), 0.2, 0.5)  # 2.5 samples per bin
     np.testing.assert_allclose(zr2, [1, 3.5, 6, 8.5])
-    with raises(ProfileError, match=r"coarser than the ISO interval spacing=0\.0005; pass spacing=0\.001"):
+    with raises(ProfileError, match=r"coarser than the interval spacing=0\.0005; pass spacing=0\.001"):
         iso_resample(z, 1e-3, 0.5e-3)
 
 

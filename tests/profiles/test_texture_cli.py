@@ -94,9 +94,9 @@ def test_flags_are_the_cleaning_options_in_mm():
         cut_plates=False, spike_alpha=6.0)
 
 
-def test_bad_option_value_is_an_error_per_file(capsys):
+def test_bad_option_value_is_a_usage_error(capsys):
     code = main([str(captif_paths()["station_0"]), "--max-dropout", "1.5"])
-    assert code == 1
+    assert code == 2  # the command line is at fault, not the file
     # Written for the command line: the flag, not the Python keyword.
     assert_in(capsys.readouterr().err, "--max-dropout 1.5 must be a fraction in [0, 1]")
 
@@ -114,5 +114,5 @@ def test_help_documents_every_option(module):
 
 @pytest.mark.parametrize("module", COMMANDS)
 def test_usage_error_is_one_line_no_traceback(module):
-    res = run_cli("--spacing", "0.7", "x.csv", module=module)
+    res = run_cli("--spacing", "abc", "x.csv", module=module)
     assert res.returncode == 2 and "Traceback" not in res.stderr

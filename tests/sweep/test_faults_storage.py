@@ -318,7 +318,7 @@ def test_disk_full_while_writing_the_file(small_config, tmp_path, capsys, monkey
     assert main([str(path), "--quiet"]) == 4
     err = capsys.readouterr().err
     one_paragraph(err, "rrm_fast.sweep: cannot write:")
-    assert_in(err, "cannot write the result file", "NetCDF: HDF error",
+    assert_in(err, "cannot write: the result file", "NetCDF: HDF error",
               "free on the disk holding", "Every finished cell is kept in",
               "without computing again")
     assert not list(tmp_path.glob(".grid.nc.*.tmp")) and not (tmp_path / "grid.nc").exists()

@@ -81,8 +81,8 @@ def test_spacing_changes_the_key(tmp_path):
 
 
 @pytest.mark.parametrize("spacing, match", [
-    (0.5e-3, r"profiles\[0\]\.spacing \(coarse\): the profile spacing dx = 1 mm is coarser "
-             r"than the ISO interval spacing: 0\.0005; set spacing: 0\.001 .* leave out "
+    (0.5e-3, r"profiles\[0\]\.spacing \(coarse\): the profile was measured at a spacing of 1 mm, "
+             r"coarser than the interval spacing: 0\.0005; set spacing: 0\.001 .* leave out "
              r"spacing: to choose it from the data"),
     ("-1 mm", r"profiles\[0\]\.spacing: Input should be greater than 0"),
     ("1 kg", r"profiles\[0\]\.spacing: spacing = '1 kg' has the dimension"),
@@ -173,16 +173,17 @@ def test_output_of_another_config_is_refused_unless_overwrite(tmp_path):
     np.testing.assert_array_equal(first.crr.values, again.crr.values)
     other = changed_rubber(tmp_path)
     with raises(ConfigError, rf"the output '{tmp_path / 'grid.nc'}' exists and was written by "
-                             r"another config \(rubber changed; .*\): pass --overwrite \(or "
-                             r"overwrite=True\) to replace it, or --fresh, or choose another "
-                             "output"):
+                             r"another config \(rubber changed; .*\): pass overwrite=True to "
+                             r"replace it, or fresh=True, or choose another output with "
+                             "output="):
         sweep.run(other)
     assert (xr.open_dataset(tmp_path / "grid.nc").attrs["config_hash"]
             == first.attrs["config_hash"])
     assert not (tmp_path / "grid.nc.parts").exists()  # refused before anything was made
     # the dry run says so before anything runs
     assert_in(sweep.plan(sweep.load_config(other), probe=False).describe(),
-              "written by another config", "a run refuses it unless --overwrite or --fresh")
+              "written by another config",
+              "a run refuses it unless overwrite=True or fresh=True")
     replaced = sweep.run(other, overwrite=True)
     assert replaced.C.item() == 2.0e4
     assert sweep.run(config(tmp_path), fresh=True).C.item() == 1.0e4  # --fresh replaces too
@@ -190,7 +191,7 @@ def test_output_of_another_config_is_refused_unless_overwrite(tmp_path):
 
 def test_a_file_that_is_not_a_sweep_result_is_refused(tmp_path):
     (tmp_path / "grid.nc").write_text("my notes, not a NetCDF file\n")
-    with raises(ConfigError, "exists and is not a sweep result .* pass --overwrite"):
+    with raises(ConfigError, "exists and is not a sweep result .* pass overwrite=True"):
         sweep.run(config(tmp_path))
     assert (tmp_path / "grid.nc").read_text().startswith("my notes")
     sweep.run(config(tmp_path), overwrite=True)
@@ -223,7 +224,7 @@ def test_checkpoint_mismatch_names_the_changed_sections(tmp_path, change, named)
     c = config(tmp_path)
     change(c)
     with raises(ConfigError, rf"written by a different sweep \({named} changed; key "
-                             r"\w+\.\.\., this one \w+\.\.\.\)\. Rerun with --fresh"):
+                             r"\w+\.\.\., this one \w+\.\.\.\)\. Rerun with fresh=True"):
         sweep.run(c)
     assert ck.dir.exists()  # kept: finished work is not discarded without --fresh
 

@@ -243,8 +243,7 @@ def test_points_with_g_over_lines_are_refused(tmp_path):
 
 
 def test_strip_and_files_problems_name_the_entry(tmp_path):
-    with raises(ProfileError, r"profiles\[0\] \(y_range, rows\): .* reach outside the measured "
-                              "rows"):
+    with raises(ProfileError, r"profiles\[0\] \(y_range, rows\): .* reach beyond the surface"):
         sweep.plan(sweep.load_config(config(tmp_path, [generated(y_range=[0.0, 0.5])])),
                    probe=False)
     with raises(ProfileError, r"profiles\[0\]: the surface file .*nope.npy' does not exist"):

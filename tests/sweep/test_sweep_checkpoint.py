@@ -170,7 +170,7 @@ def test_resume_in_process_and_mismatch_refused(small_config, tmp_path):
     changed = copy.deepcopy(small_config)
     changed["rubber"]["C"] = 2e4
     changed["sweep"].pop("C")
-    with raises(ConfigError, r"written by a different sweep.*--fresh"):
+    with raises(ConfigError, r"written by a different sweep.*fresh=True"):
         sweep.run(sweep.load_config(changed, base_dir=tmp_path))
     sweep.run(sweep.load_config(changed, base_dir=tmp_path), fresh=True)
     assert not ck.dir.exists()
