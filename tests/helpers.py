@@ -60,3 +60,17 @@ def warns(expected, match):
         yield record
     messages = [str(w.message) for w in record if issubclass(w.category, expected)]
     assert any(search(match, m) for m in messages), f"{match!r} matches none of {messages!r}"
+
+
+def sigint_as_from_a_terminal():
+    """``preexec_fn`` for a child that a test interrupts: SIGINT at its default, unblocked.
+
+    A child inherits an ignored or blocked SIGINT from its parent (Python keeps SIG_IGN at
+    start-up), and a Ctrl-C test would then see a run that never stops. In one CI run the
+    test process had passed such a SIGINT on (cause not found; NOTES.md): a shell starts
+    an interactive command with the default, so the child gets that here too.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])

@@ -19,7 +19,7 @@ import xarray as xr
 import rrm_fast.sweep as sweep
 from rrm_fast.sweep.__main__ import main
 
-from helpers import assert_in
+from helpers import assert_in, sigint_as_from_a_terminal
 
 STUB = '''#!{python}
 """Stand-in for {name} (tests/sweep/test_jobqueue.py): jobs run on this machine."""
@@ -261,7 +261,8 @@ def test_ctrl_c_while_the_jobs_queue_cancels_them(small_config, write_config, fa
     # -X faulthandler: if the run hangs, SIGABRT below prints where (into the failure)
     proc = subprocess.Popen([sys.executable, "-X", "faulthandler", "-m", "rrm_fast.sweep",
                              str(path)], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
+                            text=True, start_new_session=True,
+                            preexec_fn=sigint_as_from_a_terminal)
     try:
         lines = []
         for line in proc.stderr:  # the sweep says when it has submitted

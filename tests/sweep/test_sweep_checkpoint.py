@@ -17,7 +17,7 @@ import rrm_fast.sweep as sweep
 from rrm_fast.errors import ConfigError
 
 from conftest import run_cli
-from helpers import assert_in, assert_search, raises
+from helpers import assert_in, assert_search, raises, sigint_as_from_a_terminal
 
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
           "delta_mean", "half_slots", "n_avg", "error", "z")
@@ -201,7 +201,7 @@ def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, capsys, sch
     parts = tmp_path / "interrupted.nc.parts"
     proc = subprocess.Popen([sys.executable, "-m", "rrm_fast.sweep", str(path), "--quiet"],
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=sigint_as_from_a_terminal)
     deadline = time.time() + 120
     while len(list(parts.glob("cells-*.npz"))) < 3:
         assert proc.poll() is None, "the sweep ended before it could be interrupted"
