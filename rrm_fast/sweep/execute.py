@@ -484,8 +484,9 @@ def _local_cluster(workers):
             silence_logs=logging.CRITICAL,
         )
     finally:
-        if main:
-            signal.signal(signal.SIGINT, previous)
+        if main:  # (None: a handler set outside Python, which cannot be put back)
+            signal.signal(signal.SIGINT,
+                          signal.default_int_handler if previous is None else previous)
 
 
 def _connect(address, timeout):

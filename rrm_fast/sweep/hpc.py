@@ -80,9 +80,9 @@ def _dask_jobqueue():
     previous = signal.getsignal(signal.SIGINT)
     try:
         import dask_jobqueue
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGINT, previous)
+    finally:  # (None: a handler set outside Python: Python's own is the one to restore)
+        signal.signal(signal.SIGINT,
+                      signal.default_int_handler if previous is None else previous)
     return dask_jobqueue
 
 
