@@ -11,9 +11,7 @@ comparison is a ratio measured in this run. Prints the table; ``--write`` also w
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -24,23 +22,10 @@ from rrm_fast.areal import prepare_areal, run_areal
 from rrm_fast.model import prepare, run
 from rrm_fast.profiles import synthetic_profile
 
-from .run import machine
+from .run import CASES, DX, machine, timed
 
 HERE = Path(__file__).resolve().parent
-DX = 5e-5
 ROWS = 16
-CASES = {"ws_cone": rrm_fast.WS_CONE.kwargs(), "car": rrm_fast.CAR.kwargs()}
-
-
-def timed(fn, repeats):
-    """Median and all wall times [s] of ``fn()`` over ``repeats`` calls, after a warm call."""
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times), times
 
 
 def surface(length, seed=7):

@@ -37,7 +37,7 @@ import numpy as np
 from rrm_fast.errors import ProfileError
 from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import CleaningOptions, fill_gaps, spike_mask
-from rrm_fast.profiles.profile import CleaningStep, Profile
+from rrm_fast.profiles.profile import CleaningStep, Profile, frozen_mask
 from rrm_fast.profiles.surrogates import SURROGATES
 from rrm_fast.profiles.synth import skew_shape
 
@@ -125,14 +125,8 @@ class ArealProfile:
         object.__setattr__(self, "z", z)
         object.__setattr__(self, "report", tuple(self.report))
         if self.dropouts is not None:
-            mask = np.array(self.dropouts, dtype=bool, copy=True)
-            if mask.shape != z.shape:
-                raise ProfileError(
-                    f"ArealProfile {self.name!r}: dropout mask shape {mask.shape} differs "
-                    f"from the heights' {z.shape}; give one flag per height."
-                )
-            mask.flags.writeable = False
-            object.__setattr__(self, "dropouts", mask)
+            object.__setattr__(self, "dropouts", frozen_mask(self.dropouts, z.shape,
+                                                             f"ArealProfile {self.name!r}"))
         if not self.sha256:
             object.__setattr__(self, "sha256", areal_checksum(z, self.dx, self.dy))
 

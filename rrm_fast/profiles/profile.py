@@ -80,6 +80,19 @@ def real_heights(values, what, label) -> np.ndarray:
         raise ProfileError(f"{label}: the {what} are not numbers ({exc}); give floats.") from None
 
 
+def frozen_mask(mask, shape, what) -> np.ndarray:
+    """A read-only boolean copy of ``mask``, one flag per height, or ProfileError.
+
+    ``what`` names the profile in the message (``"Profile 'x'"``).
+    """
+    mask = np.array(mask, dtype=bool, copy=True)
+    if mask.shape != shape:
+        raise ProfileError(f"{what}: dropout mask shape {mask.shape} differs from the "
+                           f"heights' {shape}; give one flag per height.")
+    mask.flags.writeable = False
+    return mask
+
+
 def profile_checksum(z: np.ndarray, dx: float) -> str:
     """SHA-256 of the float64 heights' bytes followed by the float64 bytes of ``dx``.
 
@@ -180,14 +193,8 @@ class Profile:
         object.__setattr__(self, "measured_dx", measured)
         object.__setattr__(self, "report", tuple(self.report))
         if self.dropouts is not None:
-            mask = np.array(self.dropouts, dtype=bool, copy=True)
-            if mask.shape != z.shape:
-                raise ProfileError(
-                    f"Profile {self.name!r}: dropout mask shape {mask.shape} differs from "
-                    f"the heights' {z.shape}; give one flag per height."
-                )
-            mask.flags.writeable = False
-            object.__setattr__(self, "dropouts", mask)
+            object.__setattr__(self, "dropouts",
+                               frozen_mask(self.dropouts, z.shape, f"Profile {self.name!r}"))
         if not self.sha256:
             object.__setattr__(self, "sha256", profile_checksum(z, dx))
 
