@@ -1037,6 +1037,20 @@ def _offsets_row(h, road, first, w, w_at, beta, d, a, a_at, i, count, total):
 
 
 @njit(nogil=True, inline="always")
+def _store_counts(part, r, c0, c1, c2, c3, t0, t1, t2, t3):
+    """Partials of classes r..r+3: counts as sum 0 of ``part``, totals as sum 1."""
+    b = BATCH
+    _store(part, r * b, c0)
+    _store(part, (r + 1) * b, c1)
+    _store(part, (r + 2) * b, c2)
+    _store(part, (r + 3) * b, c3)
+    _store(part, (CLASSES + r) * b, t0)
+    _store(part, (CLASSES + r + 1) * b, t1)
+    _store(part, (CLASSES + r + 2) * b, t2)
+    _store(part, (CLASSES + r + 3) * b, t3)
+
+
+@njit(nogil=True, inline="always")
 def _batch_offsets(h, road, first, w, rolling, sample_rows, beta, d, a, part):
     """a_k per cell into ``a``, and per cell the count and sum of a_k < d.
 
@@ -1064,14 +1078,7 @@ def _batch_offsets(h, road, first, w, rolling, sample_rows, beta, d, a, part):
                                   i + 2, c2, t2)
             c3, t3 = _offsets_row(h, road, first, w, w3 + o, beta, d, a, at + 3 * step + o,
                                   i + 3, c3, t3)
-        _store(part, r * b, c0)
-        _store(part, (r + 1) * b, c1)
-        _store(part, (r + 2) * b, c2)
-        _store(part, (r + 3) * b, c3)
-        _store(part, (CLASSES + r) * b, t0)
-        _store(part, (CLASSES + r + 1) * b, t1)
-        _store(part, (CLASSES + r + 2) * b, t2)
-        _store(part, (CLASSES + r + 3) * b, t3)
+        _store_counts(part, r, c0, c1, c2, c3, t0, t1, t2, t3)
     return _tree(part, 0), _tree(part, 1)
 
 
@@ -1093,14 +1100,7 @@ def _batch_active(a, d, part, finite):
             c1, t1 = _active_sums(_loadb(a, o + step), d, c1, t1)
             c2, t2 = _active_sums(_loadb(a, o + 2 * step), d, c2, t2)
             c3, t3 = _active_sums(_loadb(a, o + 3 * step), d, c3, t3)
-        _store(part, r * b, c0)
-        _store(part, (r + 1) * b, c1)
-        _store(part, (r + 2) * b, c2)
-        _store(part, (r + 3) * b, c3)
-        _store(part, (CLASSES + r) * b, t0)
-        _store(part, (CLASSES + r + 1) * b, t1)
-        _store(part, (CLASSES + r + 2) * b, t2)
-        _store(part, (CLASSES + r + 3) * b, t3)
+        _store_counts(part, r, c0, c1, c2, c3, t0, t1, t2, t3)
     return _tree(part, 0), _tree(part, 1)
 
 
