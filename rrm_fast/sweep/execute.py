@@ -395,9 +395,9 @@ def _probe(grid, costs, invalid):
         cell = int(np.argmin(np.where(costs > 0, costs, np.inf)))
     from .grid import prepare_cell, run_cell
 
-    warm_up()
     p, params = grid.cell(cell)
     prof = grid.profiles[p].profile
+    warm_up(prof.z)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
@@ -419,12 +419,13 @@ def _probe(grid, costs, invalid):
 def _warm_cell(z, dx, params):
     """Compile (or load) the kernels one cell of this grid uses, in this process.
 
-    :func:`warm_up` compiles the plain line kernel only; an areal strip or Prony arms
-    use others, whose compilation would otherwise count as the first task's kernel time.
+    :func:`warm_up` compiles the Kelvin-Voigt line kernels only; an areal strip or Prony
+    arms use others, whose compilation would otherwise count as the first task's kernel
+    time.
     """
     from .grid import prepare_cell, run_cell
 
-    warm_up()
+    warm_up(z)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:

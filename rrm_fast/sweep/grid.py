@@ -640,17 +640,28 @@ def make_tasks(grid: Grid, cells, costs, target: float, overhead: float = 0.0) -
     return tasks
 
 
-def warm_up() -> float:
-    """Compile (or load from the numba cache) the kernel in this process; seconds taken."""
+def warm_up(like=None) -> float:
+    """Compile (or load from the numba cache) the line kernels in this process; seconds.
+
+    Both the one-cell and the batched loop: a sweep's cells of one window go through the
+    batched one (model.batch_steps), whose compilation would otherwise count as the
+    first task's kernel time (about 10 s on a cold cache). numba compiles a read-only
+    array (a Profile's heights) apart from a writeable one (heights sent to a worker):
+    ``like``, the heights the cells will use, says which.
+    """
     import time
 
-    from rrm_fast.model import compute
+    from rrm_fast.model import MIN_BATCH, prepare, run, run_batch
 
     t0 = time.perf_counter()
+    z = np.zeros(64)
+    z.flags.writeable = like is None or like.flags.writeable
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        compute(np.zeros(64), 1e-3, radius=0.3, width=0.1, load=100.0, speed=1.0, K=1e8,
-                C=0.0, mu_loc=[0.0], contact_length=6e-3)
+        setup = prepare(z, 1e-3, radius=0.3, width=0.1, load=100.0, speed=1.0,
+                        K=1e8, C=0.0, mu_loc=[0.0], contact_length=6e-3)
+        run(setup)
+        run_batch([setup] * MIN_BATCH)
     return time.perf_counter() - t0
 
 
