@@ -491,10 +491,8 @@ def _local_cluster(workers):
 
 
 def _connect(address, timeout):
-    from distributed import Client
-
     try:
-        return Client(address, timeout=timeout)
+        return hpc.new_client(address, timeout=timeout)
     except (OSError, TimeoutError) as exc:
         raise ConfigError(
             f"no dask scheduler answers at {address} (waited {timeout:g} s: "
@@ -602,7 +600,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                 progress.update(1)
         return 1, time.perf_counter() - t0
 
-    from distributed import Client, wait
+    from distributed import wait
 
     cluster = None
     with _quiet_distributed():
@@ -625,7 +623,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                     "import the script again); or run it with execution.scheduler: "
                     "synchronous."
                 ) from None
-            client = Client(cluster, set_as_default=False)
+            client = hpc.new_client(cluster, set_as_default=False)
             if p.config.execution.dashboard:
                 log(f"dashboard: {client.dashboard_link}")
         elif p.scheduler in hpc.JOBQUEUE:  # submits the jobs, waits for a first worker

@@ -15,6 +15,7 @@ Every exit path closes the cluster, which cancels its jobs (:func:`close`).
 
 from __future__ import annotations
 
+import contextlib
 import inspect
 import logging
 import math
@@ -84,6 +85,51 @@ def _dask_jobqueue():
         signal.signal(signal.SIGINT,
                       signal.default_int_handler if previous is None else previous)
     return dask_jobqueue
+
+
+@contextlib.contextmanager
+def sigint_deferred():
+    """Hold a Ctrl-C (SIGINT) back until the block ends, then raise KeyboardInterrupt.
+
+    For the construction of distributed's clients and clusters: one interrupted half-way
+    is an object no name holds, which a run cannot close, and whose finaliser at exit
+    waits forever on an event loop that has stopped. A second Ctrl-C is not held back.
+    Outside the main thread (no signal handlers there) the block runs as it is.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    caught = []
+
+    def hold(signum, frame):
+        if caught:
+            raise KeyboardInterrupt
+        caught.append(signum)
+
+    previous = signal.signal(signal.SIGINT, hold)
+    try:
+        yield
+    finally:  # (None: a handler set outside Python: Python's own is the one to restore)
+        signal.signal(signal.SIGINT,
+                      signal.default_int_handler if previous is None else previous)
+    if caught:
+        raise KeyboardInterrupt
+
+
+def new_client(target, **kwargs):
+    """A distributed Client of ``target`` (an address or a cluster) that Ctrl-C cannot
+    leave half-built: an interrupt during its start closes it, then is raised."""
+    from distributed import Client
+
+    client = None
+    try:
+        with sigint_deferred():
+            client = Client(target, **kwargs)
+    except KeyboardInterrupt:
+        if client is not None:
+            client.close(timeout=10)
+        raise
+    return client
 
 
 def cluster_class(scheduler: str):
@@ -218,12 +264,19 @@ def make_cluster(scheduler: str, options: dict, *, dry_run=False):
     kwargs["scheduler_options"] = {"dashboard_address": ":0",
                                    **(options.get("scheduler_options") or {})}
     kwargs["job_script_prologue"] = [WORKER_ENV, *(options.get("job_script_prologue") or [])]
+    cluster = None
     try:
-        return cls(silence_logs=logging.CRITICAL, **kwargs)
+        with sigint_deferred():  # (a cluster cut short by Ctrl-C cannot be closed)
+            cluster = cls(silence_logs=logging.CRITICAL, **kwargs)
+    except KeyboardInterrupt:
+        if cluster is not None:
+            cluster.close()
+        raise
     except (TypeError, ValueError, KeyError, OSError, ArithmeticError) as exc:
         text = " ".join(str(exc).split())
         raise ConfigError(f"execution.jobqueue: dask_jobqueue.{cls.__name__} refuses the "
                           f"options: {text[:400]}") from None
+    return cluster
 
 
 def check_submit(scheduler: str) -> None:
@@ -287,8 +340,6 @@ def start(p, log):
         The options are refused, a submission fails (the command's message quoted), or no
         worker starts within ``execution.start_timeout``; the cluster is closed then.
     """
-    from distributed import Client
-
     ex = p.config.execution
     options = ex.jobqueue
     per_job = processes_per_job(options, p.scheduler)
@@ -313,7 +364,7 @@ def start(p, log):
         log(f"submitted {jobs} {p.scheduler} job(s) ({ids}) for {jobs * per_job} dask worker "
             f"process(es); waiting up to {timeout:g} s for the first worker "
             "(execution.start_timeout)")
-        client = Client(cluster, set_as_default=False)
+        client = new_client(cluster, set_as_default=False)
         if ex.dashboard:
             log(f"dashboard: {client.dashboard_link}")
         deadline = time.monotonic() + timeout

@@ -470,7 +470,8 @@ class Checkpoint:
         an unreadable manifest), for the run's report.
     saved_cells : int
         Cells in the shards on disk: those :meth:`open` loaded plus those :meth:`save`
-        wrote since (counted as soon as a shard is in place, for the resume message).
+        wrote since (for the resume message: a shard counts once its file is in place,
+        also when a Ctrl-C came between its rename and the end of :meth:`save`).
     """
 
     def __init__(self, output: Path, key: str, sections: dict | None = None):
@@ -479,7 +480,11 @@ class Checkpoint:
         self.key = key
         self.sections = dict(sections or {})
         self.problems: list[str] = []
-        self.saved_cells = 0
+        self._cells_of: dict[Path, int] = {}  # shard -> cells, from before it is written
+
+    @property
+    def saved_cells(self) -> int:
+        return sum(n for path, n in self._cells_of.items() if path.exists())
 
     @property
     def manifest(self) -> Path:
@@ -519,7 +524,7 @@ class Checkpoint:
             The directory or its manifest cannot be written.
         """
         self.problems = []
-        self.saved_cells = 0
+        self._cells_of = {}
         try:
             if self.dir.exists() and (fresh or not any(self.dir.glob("cells-*.npz"))):
                 shutil.rmtree(self.dir)  # asked to, or it holds no finished work to protect
@@ -638,12 +643,13 @@ class Checkpoint:
                 path.unlink(missing_ok=True)
                 continue
             shards.append(shard)
-            self.saved_cells += shard["cells"].size
+            self._cells_of[path] = shard["cells"].size
         return shards
 
     def save(self, result: dict) -> Path:
         """Write one task's results as a shard, atomically (StorageError if it cannot)."""
         path = self.shard_path(result["cells"])
+        self._cells_of[path] = len(result["cells"])
         try:
             with replacing(path, self.dir / f".tmp-{uuid.uuid4().hex}.npz") as tmp, \
                     open(tmp, "wb") as f:
@@ -651,7 +657,6 @@ class Checkpoint:
                          **{k: np.asarray(v) for k, v in result.items()})
                 f.flush()
                 os.fsync(f.fileno())
-            self.saved_cells += len(result["cells"])
         except OSError as exc:
             raise StorageError(f"cannot save finished cells in {str(self.dir)!r}: "
                                f"{os_reason(exc)}{free_space(self.dir)}.") from None

@@ -296,3 +296,44 @@ def test_the_job_runs_the_submitting_python_by_default():
         assert f"{sys.executable} -m distributed.cli.dask_worker" in cluster.job_script()
     finally:
         cluster.close()
+
+
+def test_a_ctrl_c_while_a_client_starts_is_raised_after_it_and_closes_it(monkeypatch):
+    """Cut half-way, a distributed Client is an object no name holds: at exit its finaliser
+    waits forever on a stopped event loop (a sweep once hung so after Ctrl-C)."""
+    import distributed
+
+    from rrm_fast.sweep import hpc
+
+    made = []
+
+    class Client:  # a client whose start takes a Ctrl-C
+        def __init__(self, target, **kwargs):
+            os.kill(os.getpid(), signal.SIGINT)
+            made.append(self)
+            self.closed = False
+
+        def close(self, timeout=None):
+            self.closed = True
+
+    monkeypatch.setattr(distributed, "Client", Client)
+    with pytest.raises(KeyboardInterrupt):
+        hpc.new_client("tcp://127.0.0.1:1")
+    assert len(made) == 1 and made[0].closed
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_a_second_ctrl_c_is_not_held_back():
+    from rrm_fast.sweep import hpc
+
+    reached = []
+    with pytest.raises(KeyboardInterrupt):
+        with hpc.sigint_deferred():
+            os.kill(os.getpid(), signal.SIGINT)
+            reached.append("after the first")
+            os.kill(os.getpid(), signal.SIGINT)
+            reached.append("after the second")
+    assert reached == ["after the first"]
+    with hpc.sigint_deferred():  # no Ctrl-C: nothing raised
+        reached.append("quiet")
+    assert reached[-1] == "quiet"

@@ -224,6 +224,34 @@ def test_ctrl_c_saves_and_says_how_to_resume(small_config, tmp_path, capsys, sch
     assert not parts.exists()
 
 
+def test_a_shard_in_place_counts_as_saved_when_ctrl_c_cuts_its_save_short(tmp_path,
+                                                                           monkeypatch):
+    """The resume message counts what is on disk: a Ctrl-C right after a shard's rename,
+    before save() returns, once made it say 2 cells where 3 were saved."""
+    import contextlib
+
+    from rrm_fast.sweep import store
+
+    checkpoint = store.Checkpoint(tmp_path / "out.nc", "k" * 64)
+    checkpoint.open(n_cells=10, n_mu=1)
+    result = {"cells": np.arange(3), "crr": np.zeros((3, 1))}
+    checkpoint.save(result)
+    renamed = store.replacing
+
+    @contextlib.contextmanager
+    def interrupted_after_the_rename(path, tmp):
+        with renamed(path, tmp) as t:
+            yield t
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(store, "replacing", interrupted_after_the_rename)
+    with pytest.raises(KeyboardInterrupt):
+        checkpoint.save({"cells": np.arange(3, 5), "crr": np.zeros((2, 1))})
+    assert checkpoint.saved_cells == 5
+    checkpoint.shard_path(np.arange(3)).unlink()
+    assert checkpoint.saved_cells == 2
+
+
 def test_checkpoint_without_results_is_started_afresh(small_config, tmp_path):
     """A run that died before its first task (a dead scheduler, say) protects nothing."""
     from rrm_fast.sweep import store
