@@ -125,7 +125,7 @@ def skew_shape(u, target):
     Returns
     -------
     numpy.ndarray
-        ``(exp(s u) - 1) / s``, standardised, with ``s`` solved by Brent's method.
+        ``(exp(s u) - 1) / s``, standardised, with ``s`` found by bisection.
     """
 
     def shaped(s):
@@ -145,9 +145,17 @@ def skew_shape(u, target):
         s_edge *= 2.0
         if abs(s_edge) > 64:
             raise ProfileError(f"skewness {target!r} cannot be reached by this profile; use |skewness| <= 3.")
-    from scipy import optimize  # here: importing scipy.optimize takes most of a second
-
-    s = optimize.brentq(excess, min(0.0, s_edge), max(0.0, s_edge), xtol=1e-14, rtol=1e-12)
+    # bisection of the bracket (the excess grows with s): 40-odd halvings to the
+    # tolerance, and not the half second that importing scipy.optimize takes
+    lo, hi = min(0.0, s_edge), max(0.0, s_edge)
+    while True:
+        s = 0.5 * (lo + hi)
+        if hi - lo <= 1e-14 + 1e-12 * abs(s) or s in (lo, hi):
+            break
+        if excess(s) > 0.0:
+            hi = s
+        else:
+            lo = s
     return shaped(s)
 
 
