@@ -695,6 +695,36 @@ def run_cell(setup):
     return run_areal(setup) if isinstance(setup, ArealSetup) else run(setup)
 
 
+_MALLOC = {"done": False}
+
+
+def retain_freed_memory() -> None:
+    """Let this process reuse the memory it frees instead of returning it to the system.
+
+    A batch's per-step outputs are tens of MB, which glibc's malloc maps afresh for each
+    batch and unmaps after it: every page is then faulted in again, and in a virtual
+    machine the faults cost more than the kernel that fills them (measured on the
+    24,000-value grid: 5.7 s of system time in 18.6 s, two workers 1.2x slower per cell
+    than one). Raising the mmap and trim thresholds (glibc's mallopt) keeps the pages.
+    Once per process; nothing where the C library is not glibc.
+    """
+    if _MALLOC["done"]:
+        return
+    _MALLOC["done"] = True
+    import ctypes
+    import ctypes.util
+
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError, TypeError):
+        return
+    m_trim_threshold, m_top_pad, m_mmap_threshold = -1, -2, -3
+    mallopt(m_mmap_threshold, 32 << 20)  # glibc's largest: 32 MiB
+    mallopt(m_trim_threshold, 1 << 30)
+    mallopt(m_top_pad, 64 << 20)
+
+
 def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
     """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
@@ -739,6 +769,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
     from rrm_fast.heating import check_self_heating
     from rrm_fast.model import batch_groups, batch_steps, reduce_steps, window_key
 
+    retain_freed_memory()
     started = time.time()
     t0 = time.perf_counter()
     n = len(params_list)
