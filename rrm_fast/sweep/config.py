@@ -363,7 +363,28 @@ class _RubberSection(_Section):
 
 RUBBER_MODEL_KEYS = ("preset", "prony", "prony_file", "wlf", "arrhenius")
 
-ModelSection = _section("model")
+class _ModelSection(_Section):
+    """``model:``: kinematics, geometry, mu_loc (registry parameters) and ``audit``.
+
+    ``audit: false`` runs the Kelvin-Voigt kernels without the energy audit (MODEL.md
+    "Energy audit"): faster, and the result has no ``crr_dissipation``; every other
+    value keeps its bits. Cells with Maxwell arms, areal cells and self-heating always
+    audit (the last needs the dissipated power).
+    """
+
+    audit: bool = True
+
+    @field_validator("audit", mode="before")
+    @classmethod
+    def _audit(cls, value):
+        if not isinstance(value, bool):
+            raise ValueError(f"model.audit = {excerpt(value)}: give true (the default: "
+                             "crr_dissipation, the energy audit of Eq. 4) or false (faster, "
+                             "without crr_dissipation).")
+        return value
+
+
+ModelSection = _section("model", _ModelSection)
 TireSection = _section("tire")
 RubberSection = _section("rubber", _RubberSection)
 TreadSection = _section("tread")
@@ -870,6 +891,10 @@ class SweepConfig(_Strict):
                 "of one mu_loc value per cell (the tread temperature depends on it): give "
                 "one value (model.mu_loc), a mu_loc column in points: (one value per "
                 "point), or one config per value.")
+        if not self.model.audit:
+            raise ValueError(
+                f"{where} balances the dissipated power crr_dissipation W V, which "
+                "model.audit: false leaves out: drop one of the two.")
         areal = [f"profiles[{i}]" for i, e in enumerate(self.profiles) if e.areal]
         if areal:
             raise ValueError(
@@ -1019,6 +1044,8 @@ class SweepConfig(_Strict):
     def resolved(self) -> dict:
         """The config with every value in SI, axes expanded: what the result records."""
         out = self.model_dump(mode="json", exclude={"sweep", "points", "profiles"})
+        if out["model"]["audit"]:  # the default: a config resolves (and keys) as before
+            del out["model"]["audit"]
         rubber = out["rubber"]
         for k in RUBBER_MODEL_KEYS + ("self_heating",):  # a Kelvin-Voigt config (and
             if rubber[k] is None:  # one without self-heating) resolves as before

@@ -557,7 +557,7 @@ def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress
         for t in sorted(tasks, key=lambda t: -t.cost):
             prof = g.profiles[t.profile].profile
             pending[pool.submit(compute_cells, prof.z, prof.dx, g.cell_params(t.cells),
-                                t.cells, g.self_heating)] = t
+                                t.cells, g.self_heating, g.audit)] = t
         while pending:
             done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
             for fut in done:
@@ -595,7 +595,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         for t in tasks:
             prof = g.profiles[t.profile].profile
             on_result(compute_cells(prof.z, prof.dx, g.cell_params(t.cells), t.cells,
-                                    g.self_heating))
+                                    g.self_heating, g.audit))
             if progress is not None:
                 progress.update(1)
         return 1, time.perf_counter() - t0
@@ -658,7 +658,7 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                     sends[t.task_id] += 1
                     fut = client.submit(
                         compute_cells, h, g.profiles[t.profile].profile.dx,
-                        g.cell_params(t.cells), t.cells, g.self_heating, pure=False,
+                        g.cell_params(t.cells), t.cells, g.self_heating, g.audit, pure=False,
                         key=f"rrm-{p.key[:8]}-{run}-{int(t.cells[0])}-{sends[t.task_id]}")
                     pending[fut] = t
 

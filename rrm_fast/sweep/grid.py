@@ -157,6 +157,8 @@ class Grid:
         The result's attributes describing that rubber (:meth:`SweepConfig.rubber_attrs`).
     self_heating : rrm_fast.heating.SelfHeating or None
         The heat balance every cell solves (``rubber.self_heating``); None: off.
+    audit : bool
+        Whether the Kelvin-Voigt line cells compute the energy audit (``model.audit``).
     """
 
     profiles: list
@@ -166,6 +168,7 @@ class Grid:
     rubber: dict = dataclasses.field(default_factory=dict)
     rubber_attrs: dict = dataclasses.field(default_factory=dict)
     self_heating: object = None
+    audit: bool = True
 
     @property
     def runs_per_cell(self) -> float:
@@ -393,7 +396,7 @@ def build_grid(config, profiles) -> Grid:
         del fixed["temperature"]
     return Grid(profiles=list(profiles), axes=axes, mu=mu, fixed=fixed,
                 rubber=config.rubber_kwargs(), rubber_attrs=config.rubber_attrs(),
-                self_heating=config.heating())
+                self_heating=config.heating(), audit=config.model.audit)
 
 
 class Rejected:
@@ -725,7 +728,7 @@ def retain_freed_memory() -> None:
     mallopt(m_top_pad, 64 << 20)
 
 
-def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
+def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> dict:
     """Run :func:`rrm_fast.model.compute` on each cell of a task (a worker's job).
 
     Parameters
@@ -742,6 +745,10 @@ def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
         Solve each cell's steady tread temperature (:func:`rrm_fast.heating.heat_balance`,
         what ``rrm_fast.simulate(..., self_heating=...)`` runs), the cell's
         ``temperature`` being the ambient one; the cells then run one by one.
+    audit : bool
+        False: the Kelvin-Voigt line cells skip the energy audit (``model.audit``), and
+        their ``crr_dissipation`` is NaN (the sweep's result leaves the variable out).
+        Cells with Maxwell arms, areal cells and self-heating ones audit anyway.
 
     Returns
     -------
@@ -795,7 +802,9 @@ def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
 
     def record(i, r, steps, setup):  # a cell's reduced Result into the task's arrays
         for k in MU_FLOATS + ("locked_steps", "status"):
-            out[k][i] = getattr(r, k)
+            value = getattr(r, k)
+            if value is not None:  # (crr_dissipation without the audit: left NaN)
+                out[k][i] = value
         for k in CELL_FLOATS + CELL_INTS:
             out[k][i] = getattr(r, k)
         if areal:
@@ -832,7 +841,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None) -> dict:
         cells_ = [ready[k] for k in group]
         try:
             steps = ([areal_steps(setups[cells_[0]])] if areal
-                     else batch_steps([setups[i] for i in cells_]))
+                     else batch_steps([setups[i] for i in cells_], audit=audit))
         except Exception as exc:
             for i in cells_:
                 failed(i, exc)

@@ -841,6 +841,8 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
     a = results.arrays
     data = {}
     for k in MU_FLOATS + ("locked_steps",):
+        if k == "crr_dissipation" and not grid.audit:  # model.audit: false
+            continue
         data[k] = (mu_dims, a[k].reshape(mu_shape))
     status = a["status"].copy()
     status[results.failed] = metadata.STATUS_FAILED

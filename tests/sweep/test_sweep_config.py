@@ -90,6 +90,8 @@ def test_points_csv(small_config, write_config, tmp_path):
     ({"profiles": [{"surrogate": "E1", "file": "x.csv"}]}, r"exactly one of 'surrogate'"),
     ({"profiles": [{"files": "*.dat"}]}, r"needs a 'set' name"),
     ({"model__mu_loc": -0.1}, r"model.mu_loc = -0.1 is not allowed"),
+    ({"model__audit": "no"}, r"model.audit = 'no': give true .* or false"),
+    ({"model__audit": 0}, r"model.audit = 0: give true"),
 ])
 def test_invalid(small_config, changes, match):
     with raises(ConfigError, match):

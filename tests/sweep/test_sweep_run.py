@@ -174,3 +174,24 @@ def test_undefined_mpd_is_explained_not_silent(tmp_path, alpha, valid):
         assert_in(note, "MPD undefined", "spike_alpha = 3.0")
         assert_in(outcome.summary(), "station_10: MPD undefined")
     assert squash(ds.texture_note.attrs["long_name"]).startswith("why a profile")
+
+
+def test_model_audit_false_leaves_out_crr_dissipation_and_keeps_every_other_bit(
+        small_config, tmp_path, result):
+    c = copy.deepcopy(small_config)
+    c["model"]["audit"] = False
+    c["output"] = "out/fast.nc"
+    cfg = sweep.load_config(c, base_dir=tmp_path)
+    fast = sweep.run(cfg)
+    assert "crr_dissipation" not in fast and "crr_dissipation" in result
+    assert np.isfinite(result.crr_dissipation.sel(mu_loc=[0.0, 1e-3])).all()
+    for name in result.data_vars:
+        if name != "crr_dissipation" and "time" not in name:
+            np.testing.assert_array_equal(fast[name].values, result[name].values, name)
+    # another config (its own key), while audit: true is the default config itself
+    assert cfg.resolved()["model"]["audit"] is False
+    c["model"]["audit"] = True
+    c["output"] = small_config["output"]
+    explicit = sweep.load_config(c, base_dir=tmp_path)
+    assert "audit" not in explicit.resolved()["model"]
+    assert explicit.resolved() == sweep.load_config(small_config, base_dir=tmp_path).resolved()

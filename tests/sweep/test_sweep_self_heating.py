@@ -271,3 +271,11 @@ def test_areal_profiles_are_refused(config):
                                                  "dy": 3.75e-3}, "rows": 4}]
     with raises(ConfigError, r"rubber.self_heating: profiles\[0\] is an areal surface"):
         sweep.load_config(c)
+
+
+def test_model_audit_false_is_refused(config):
+    c = copy.deepcopy(config)
+    c.setdefault("model", {})["audit"] = False
+    with raises(ConfigError, r"rubber.self_heating balances the dissipated power "
+                             r"crr_dissipation W V, which model.audit: false leaves out"):
+        sweep.load_config(c)
