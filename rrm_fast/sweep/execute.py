@@ -575,10 +575,12 @@ def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress
     return n, time.perf_counter() - t0
 
 
-def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
+def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log, closing=None):
     """Execute ``tasks`` on the plan's scheduler, calling ``on_result`` per finished task.
 
-    Returns the number of workers used and the wall time of the compute phase [s].
+    Returns the number of workers used and the wall time of the compute phase [s]. After
+    a run that completed, a cluster is shut down in a thread appended to ``closing`` (the
+    caller joins it) when that is a list; otherwise, and after any error, here.
 
     Raises
     ------
@@ -631,7 +633,9 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
         else:
             client = _connect(p.scheduler, p.config.execution.connect_timeout)
         pending = {}  # future -> task
+        completed = False
         try:
+            _start_writer_imports()  # the cluster is up: while its workers compute
             with client.as_current():
                 n_workers = _workers(client) or 1
                 if "://" in p.scheduler:
@@ -725,17 +729,26 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log):
                     log(f"{sum(lost.values())} task send(s) failed on the cluster (e.g. "
                         f"{lost.most_common(1)[0][0][:120]}); each task is sent up to "
                         f"{MAX_SENDS} times")
+                completed = True
                 return n_workers, time.perf_counter() - t0
         finally:
             if not _connection_lost(client):
                 for fut in pending:
                     fut.cancel()
-            try:
-                client.close(timeout=10)
-            except Exception:  # a lost scheduler: nothing to close cleanly
-                pass
-            if cluster is not None:  # a jobqueue cluster cancels its jobs
-                hpc.close(cluster) if p.scheduler in hpc.JOBQUEUE else cluster.close()
+
+            def shut_down():
+                try:
+                    client.close(timeout=10)
+                except Exception:  # a lost scheduler: nothing to close cleanly
+                    pass
+                if cluster is not None:  # a jobqueue cluster cancels its jobs
+                    hpc.close(cluster) if p.scheduler in hpc.JOBQUEUE else cluster.close()
+
+            if completed and closing is not None:
+                closing.append(threading.Thread(target=shut_down, name="rrm-close"))
+                closing[-1].start()
+            else:
+                shut_down()
 
 
 def _lost_message(p: Plan) -> str:
@@ -795,10 +808,23 @@ def _import_writer():
     import xarray  # noqa: F401
 
 
+_WRITER_IMPORTS = threading.Lock()
+_writer_imports = []
+
+
+def _start_writer_imports():
+    """Import the writer's modules in a thread, once per process, while cells compute
+    (the kernels release the GIL). Not during a cluster's start: the client's own
+    imports and the start-up would wait for the GIL it holds."""
+    with _WRITER_IMPORTS:
+        if not _writer_imports:
+            thread = threading.Thread(target=_import_writer, name="rrm-import", daemon=True)
+            thread.start()
+            _writer_imports.append(thread)
+
+
 def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     wall0 = time.perf_counter()
-    # while the cells compute (the kernels release the GIL), not after them
-    threading.Thread(target=_import_writer, name="rrm-import", daemon=True).start()
     g = p.grid
     for path in store.remove_stale_temporaries(p.output):
         log(f"removed {path.name}, left by a run killed while writing {p.output.name}")
@@ -852,9 +878,12 @@ def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     if tasks and p.scheduler in hpc.JOBQUEUE:  # so is a missing qsub / sbatch
         hpc.check_submit(p.scheduler)
     progress = _progress(len(tasks), quiet, restored)
+    if not tasks or p.runs_in_process(tasks):
+        _start_writer_imports()
+    closing = []  # the cluster's shutdown, in a thread while the file is written
     try:
-        n_workers, phase = (_run_tasks(p, tasks, on_result, on_task_error, progress, log)
-                            if tasks else (1, 0.0))
+        n_workers, phase = (_run_tasks(p, tasks, on_result, on_task_error, progress, log,
+                                       closing) if tasks else (1, 0.0))
     except KeyboardInterrupt:
         if progress is not None:
             progress.close()
@@ -872,16 +901,19 @@ def _execute_locked(p: Plan, fresh, quiet, log, overwrite=False) -> Outcome:
     finally:
         if progress is not None:
             progress.close()
-    ds = store.build_dataset(g, results, sections=p.sections,
-                             resolved=p.config.resolved(), key=p.key,
-                             source=p.config.source, store_profiles=p.store_profiles)
     try:
+        ds = store.build_dataset(g, results, sections=p.sections,
+                                 resolved=p.config.resolved(), key=p.key,
+                                 source=p.config.source, store_profiles=p.store_profiles)
         store.write_netcdf(ds, p.output)
     except store.StorageError as exc:
         raise store.StorageError(
             f"{exc} Every finished cell is kept in {checkpoint.dir}: free some space (or "
             "make the directory writable again) and rerun the same command to write the "
             "file without computing again.") from None
+    finally:
+        for thread in closing:
+            thread.join()
     if results.done.all():
         checkpoint.remove()
     failed = Counter(str(e) for e in results.error if e)

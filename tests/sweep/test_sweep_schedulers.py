@@ -6,6 +6,7 @@ worker threads take tasks over tcp like any remote worker), in the slow run also
 ``dask scheduler`` + ``dask worker`` started as separate processes.
 """
 
+import multiprocessing
 import os
 import signal
 import socket
@@ -124,6 +125,8 @@ def test_local_cluster_gives_identical_values(small_config, tmp_path):
     config.setdefault("execution", {})["in_process_seconds"] = 0  # the processes, always
     local = run_on(config, tmp_path, "local", workers=2).load()
     assert_same_values(ref, local)
+    # the cluster shuts down while the file is written, and is gone when the run returns
+    assert multiprocessing.active_children() == []
     threads = run_on(dict(config, execution=dict(config["execution"], in_process_seconds=60)),
                      tmp_path, "local", workers=2)  # a small grid: threads of this process
     assert_same_values(ref, threads)
