@@ -8,8 +8,10 @@ the same installed dependencies.
 
 Figures: the default config (``configs/grid.yaml``) end to end on its default local
 cluster; the 24,000-value grid of the throughput issue (4 surrogate profiles of 1 m at
-0.05 mm, 10 K x 60 C x 10 mu_loc) on 1 and 2 workers; and kernel element-steps per second
-with one and with ten mu_loc on the WS preset (0.2 m). Results go to
+0.05 mm, 10 K x 60 C x 10 mu_loc) on 1 and 2 workers, and on 2 workers with
+``model.audit: false`` in the current tree (the outputs the previous release computes:
+no energy audit), against the previous release's 2-worker run; and kernel element-steps
+per second with one and with ten mu_loc on the WS preset (0.2 m). Results go to
 ``benchmarks/release.md`` with ``--write``, else they are printed only.
 """
 
@@ -128,7 +130,13 @@ def main(argv=None) -> int:
                            .replace("../out/grid.nc", str(scratch / f"grid_{tree_name}.nc"))
                            .replace("../rrm_fast/data", str(tree / "rrm_fast" / "data")))
         configs[tree_name, "default"] = default
+        if tree_name == "current":  # the previous release has no model.audit key
+            path = scratch / "large_current_2_no_audit.yaml"
+            path.write_text(configs[tree_name, 2].read_text().replace(
+                "geometry: deformed}", "geometry: deformed, audit: false}"))
+            configs[tree_name, "no_audit"] = path
     results = {name: {"default": [], "large_1": [], "large_2": []} for name in trees}
+    results["current"]["large_2_no_audit"] = []
     rates = {name: [] for name in trees}
     try:
         for name, tree in trees.items():  # compile and cache each tree's kernels, untimed
@@ -139,6 +147,9 @@ def main(argv=None) -> int:
                 for w in (1, 2):
                     results[name][f"large_{w}"].append(
                         sweep_seconds(tree, configs[name, w]))
+                if (name, "no_audit") in configs:
+                    results[name]["large_2_no_audit"].append(
+                        sweep_seconds(tree, configs[name, "no_audit"]))
                 rates[name].append(kernel_rates(tree))
                 print(name, {k: round(v[-1], 2) for k, v in results[name].items()},
                       flush=True)
@@ -164,6 +175,9 @@ def main(argv=None) -> int:
         f"{c['large_1'] / p['large_1']:.2f} |",
         f"| 24,000-value grid, 2 workers [s] | {p['large_2']:.1f} | {c['large_2']:.1f} | "
         f"{c['large_2'] / p['large_2']:.2f} |",
+        f"| 24,000-value grid, 2 workers, current with model.audit: false [s] | "
+        f"{p['large_2']:.1f} | {c['large_2_no_audit']:.1f} | "
+        f"{c['large_2_no_audit'] / p['large_2']:.2f} |",
         f"| 2 workers / 1 worker speed-up | {p['large_1'] / p['large_2']:.2f} | "
         f"{c['large_1'] / c['large_2']:.2f} | |",
         f"| one-cell kernel, one mu [element-steps/s] | {eps['previous']['one_mu']:.3g} | "
