@@ -1,4 +1,4 @@
-"""Assertion helpers shared by the tests.
+"""Assertion helpers shared by the tests, and the dask clusters some of them start.
 
 Messages of rrm_fast are wrapped to a terminal width (the command line prints one
 paragraph of 88 columns, argparse wraps its help to $COLUMNS), so where a line breaks
@@ -9,11 +9,18 @@ or use :func:`raises` / :func:`warns` instead of ``pytest.raises(match=...)`` /
 """
 
 import contextlib
+import os
 import re
+import signal
+import socket
+import subprocess
+import sys
+import time
 
 import pytest
 
-__all__ = ["squash", "assert_in", "assert_search", "search", "raises", "warns"]
+__all__ = ["squash", "assert_in", "assert_search", "search", "raises", "warns",
+           "sigint_as_from_a_terminal", "free_port", "start_dask_cluster", "stop_processes"]
 
 
 def squash(text) -> str:
@@ -70,7 +77,62 @@ def sigint_as_from_a_terminal():
     test process had passed such a SIGINT on (cause not found; NOTES.md): a shell starts
     an interactive command with the default, so the child gets that here too.
     """
-    import signal
-
     signal.signal(signal.SIGINT, signal.SIG_DFL)
     signal.pthread_sigmask(signal.SIG_UNBLOCK, [signal.SIGINT])
+
+
+def free_port():
+    """A TCP port of 127.0.0.1 that is free now."""
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def start_dask_cluster(tmp_path, nanny=True, attempts=2):
+    """``dask scheduler`` and 2 workers on 127.0.0.1 (one ``dask worker --nworkers 2`` with
+    nannies, or two ``--no-nanny`` workers); returns (address, processes).
+
+    A cluster that has not registered both workers in 60 s is stopped and started once
+    more on a new port (once in CI, one of two ``--no-nanny`` workers never registered);
+    the failure quotes what the processes printed."""
+    from distributed import Client
+
+    for attempt in range(attempts):
+        port = free_port()
+        address = f"tcp://127.0.0.1:{port}"
+        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        logs = [tmp_path / f"dask-{attempt}-{i}.log" for i in range(3)]
+        worker = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads",
+                  "1", "--no-dashboard", "--host", "127.0.0.1"]
+        commands = [[sys.executable, "-m", "distributed.cli.dask_scheduler", "--host",
+                     "127.0.0.1", "--port", str(port), "--dashboard-address", "127.0.0.1:0",
+                     "--no-show"]]
+        commands += [worker + ["--nworkers", "2"]] if nanny else [worker + ["--no-nanny"]] * 2
+        procs = []
+        for cmd, log in zip(commands, logs):
+            with log.open("w") as err:
+                procs.append(subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL,
+                                              stderr=err, start_new_session=True))
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            try:
+                with Client(address, timeout=2, set_as_default=False) as client:
+                    if len(client.scheduler_info(n_workers=-1)["workers"]) >= 2:
+                        return address, procs
+            except OSError:
+                pass
+            time.sleep(0.5)
+        stop_processes(procs)
+    said = "\n".join(f"{log.name} (exit {p.returncode}): {log.read_text()[-1500:]}"
+                     for p, log in zip(procs, logs))
+    pytest.fail(f"the test dask cluster did not start in 60 s, {attempts} times:\n{said}")
+
+
+def stop_processes(procs):
+    """SIGKILL each process's group (it leads one: ``start_new_session``), newest first."""
+    for p in reversed(procs):
+        try:
+            os.killpg(p.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        p.wait(10)

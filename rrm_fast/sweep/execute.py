@@ -397,11 +397,14 @@ def _probe(grid, costs, invalid):
 
     p, params = grid.cell(cell)
     prof = grid.profiles[p].profile
-    warm_up(prof.z)
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             setup = prepare_cell(prof.z, prof.dx, params)
+            # untimed: loads (or compiles) the kernel this cell runs, and no other (the
+            # batched one is loaded where cells compute: a cluster run's client needs
+            # none, and loading one costs about 0.2 s)
+            run_cell(setup)
     except RRMError:
         return THROUGHPUT, False, None
     seconds = math.inf

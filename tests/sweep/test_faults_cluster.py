@@ -13,7 +13,6 @@ import importlib
 import logging
 import os
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -29,7 +28,7 @@ import rrm_fast.sweep as sweep
 from rrm_fast.sweep import store
 from rrm_fast.sweep.__main__ import main
 
-from helpers import assert_in, assert_search
+from helpers import assert_in, assert_search, start_dask_cluster, stop_processes as stop
 
 sweep_execute = importlib.import_module("rrm_fast.sweep.execute")  # (sweep.execute: the function)
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
@@ -90,12 +89,6 @@ def reference(config, tmp_path):
 def same_values(a, b):
     for var in VALUES:
         np.testing.assert_array_equal(a[var].values, b[var].values, err_msg=var)
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture
@@ -281,48 +274,6 @@ def test_kill_9_a_worker_of_the_sweeps_local_cluster(small_config, tmp_path):
     assert_in(err, "(120 cells), 0 cells restored")
     c["execution"]["scheduler"] = "synchronous"
     same_values(xr.open_dataset(tmp_path / "local.nc"), reference(c, tmp_path))
-
-
-def start_dask_cluster(tmp_path, nanny=True):
-    """``dask scheduler`` and 2 workers on 127.0.0.1 (one ``dask worker --nworkers 2`` with
-    nannies, or two ``--no-nanny`` workers); returns (address, processes)."""
-    from distributed import Client
-
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    quiet = dict(env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                 start_new_session=True)
-    procs = [subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler",
-                               "--host", "127.0.0.1", "--port", str(port),
-                               "--dashboard-address", "127.0.0.1:0", "--no-show"], **quiet)]
-    worker = [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nthreads", "1",
-              "--no-dashboard", "--host", "127.0.0.1"]
-    if nanny:
-        procs.append(subprocess.Popen(worker + ["--nworkers", "2"], **quiet))
-    else:
-        procs += [subprocess.Popen(worker + ["--no-nanny"], **quiet) for _ in range(2)]
-    deadline = time.time() + 60
-    while True:
-        try:
-            with Client(address, timeout=2, set_as_default=False) as client:
-                if len(client.scheduler_info(n_workers=-1)["workers"]) >= 2:
-                    return address, procs
-        except OSError:
-            pass
-        if time.time() > deadline:
-            stop(procs)
-            pytest.fail("the test dask cluster did not start in 60 s")
-        time.sleep(0.5)
-
-
-def stop(procs):
-    for p in reversed(procs):
-        try:
-            os.killpg(p.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-        p.wait(10)
 
 
 @pytest.mark.slow  # fast: test_killing_the_worker_that_holds_the_heights_loses_nothing

@@ -1,7 +1,6 @@
 """The command line: every bad input gets one paragraph and exit 2, no traceback."""
 
 import copy
-import socket
 import time
 
 import numpy as np
@@ -13,7 +12,7 @@ import rrm_fast
 from rrm_fast.sweep.__main__ import build_parser, main
 
 from conftest import REPO, run_cli
-from helpers import assert_in, assert_search, squash
+from helpers import assert_in, assert_search, free_port, squash
 
 
 def run_main(capsys, config_or_path, write_config, *args):
@@ -129,12 +128,6 @@ def test_run_prints_where_and_how_to_open(small_config, write_config, tmp_path, 
 
 OPTIONS = {flag: action.dest for action in build_parser()._actions
            for flag in action.option_strings}
-
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 class Cli:

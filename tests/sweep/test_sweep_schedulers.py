@@ -7,11 +7,6 @@ worker threads take tasks over tcp like any remote worker), in the slow run also
 """
 
 import multiprocessing
-import os
-import signal
-import socket
-import subprocess
-import sys
 import time
 
 import numpy as np
@@ -20,21 +15,15 @@ import xarray as xr
 
 import rrm_fast.sweep as sweep
 
-from helpers import assert_in
+from helpers import assert_in, free_port, start_dask_cluster, stop_processes
 
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
           "delta_mean", "half_slots", "n_avg", "error", "z", "mpd")
 
 
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @pytest.fixture(scope="module", params=[
     "in-process", pytest.param("dask-cli", marks=pytest.mark.slow)])
-def dask_cluster(request):
+def dask_cluster(request, tmp_path_factory):
     """The address of a tcp:// dask cluster with 2 workers, stopped afterwards.
 
     in-process: a LocalCluster of this process (0.5 s to start); dask-cli (slow): a
@@ -47,46 +36,16 @@ def dask_cluster(request):
                           host="127.0.0.1", dashboard_address="127.0.0.1:0") as cluster:
             yield cluster.scheduler_address
         return
-    yield from dask_cli_cluster()
+    yield from dask_cli_cluster(tmp_path_factory.mktemp("dask"))
 
 
-def dask_cli_cluster():
+def dask_cli_cluster(tmp_path):
     """A dask scheduler and one `dask worker` with 2 processes, killed afterwards."""
-    port = free_port()
-    address = f"tcp://127.0.0.1:{port}"
-    env = dict(os.environ, NUMBA_NUM_THREADS="1")
-    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-    procs = [subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", str(port),
-                                      "--dashboard-address", "127.0.0.1:0", "--no-show"],
-                              env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              start_new_session=True)]
-    procs.append(subprocess.Popen(
-        [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "2",
-         "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1"],
-        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        start_new_session=True))
+    address, procs = start_dask_cluster(tmp_path, nanny=True)
     try:
-        from distributed import Client
-
-        deadline = time.time() + 60
-        while True:
-            try:
-                with Client(address, timeout=2) as c:
-                    if len(c.scheduler_info()["workers"]) >= 2:
-                        break
-            except OSError:
-                pass
-            if time.time() > deadline:
-                pytest.fail("the test dask cluster did not start in 60 s")
-            time.sleep(0.5)
         yield address
     finally:  # each process leads its own group: stop it and the worker processes it spawned
-        for p in reversed(procs):
-            try:
-                os.killpg(p.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-            p.wait(10)
+        stop_processes(procs)
 
 
 def run_on(config, tmp_path, scheduler, workers=None):
