@@ -806,9 +806,16 @@ def execute(p: Plan, *, fresh=False, overwrite=False, quiet=True, log=None) -> O
 
 
 def _import_writer():
-    """Import what writing the result needs (xarray, netCDF4: about a second)."""
+    """Import what writing the result needs (about a second): xarray, netCDF4, and
+    dask.array, which xarray imports when it builds a Dataset, to recognise chunked
+    arrays (0.2 s of the default config's 0.33 s build_dataset)."""
     import netCDF4  # noqa: F401
     import xarray  # noqa: F401
+
+    try:
+        import dask.array  # noqa: F401
+    except ImportError:  # (xarray then skips it too)
+        pass
 
 
 _WRITER_IMPORTS = threading.Lock()
