@@ -1266,9 +1266,30 @@ def _check_expansion(root, label):
         if depth > MAX_YAML_DEPTH:
             raise ConfigError(f"{label}: line {node.start_mark.line + 1}: the YAML is nested "
                               f"more than {MAX_YAML_DEPTH} levels deep; a config needs a few.")
+        _check_unique_keys(node, label)
         open_.add(key)
         stack.append((node, depth, True))
         stack.extend((c, depth + 1, False) for c in children if id(c) not in sizes)
+
+
+def _check_unique_keys(node, label):
+    """Raise ConfigError if a mapping gives one key twice: YAML would keep the last value
+    without a word (``K: 3e8`` then ``K: 5e8`` further down would sweep 5e8)."""
+    if not isinstance(node, yaml.MappingNode):
+        return
+    lines = {}
+    for key, _ in node.value:
+        if not isinstance(key, yaml.ScalarNode) or key.tag == "tag:yaml.org,2002:merge":
+            continue  # (a merge key <<: may repeat; explicit keys override merged ones)
+        line = key.start_mark.line + 1
+        if key.value not in lines:
+            lines[key.value] = line
+        else:
+            first = lines[key.value]
+            raise ConfigError(
+                f"{label}: line {line}: the key {excerpt(key.value)} is given twice in "
+                f"one mapping (first at line {first}); YAML would keep the last value "
+                "silently: give it once.")
 
 
 def _children(node):

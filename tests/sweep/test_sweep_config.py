@@ -105,6 +105,22 @@ def test_yaml_syntax_error_names_the_line(tmp_path):
         load_config(path)
 
 
+def test_a_key_given_twice_is_refused_naming_both_lines(tmp_path):
+    path = tmp_path / "twice.yaml"
+    path.write_text("output: x.nc\nrubber:\n  K: 3.0e8\n  C: 1.0e4\n  K: 5.0e8\n")
+    with raises(ConfigError, r"twice.yaml: line 5: the key 'K' is given twice in one mapping "
+                             r"\(first at line 3\); YAML would keep the last value silently"):
+        load_config(path)
+    path.write_text("output: x.nc\nrubber: {K: 3.0e8, K: 5.0e8}\n")
+    with raises(ConfigError, r"line 2: the key 'K' is given twice .*first at line 2"):
+        load_config(path)
+    # the same key in two mappings, and a merge key, are fine
+    path.write_text("base: &b {K: 1}\nother: {<<: *b, K: 2}\n")
+    with pytest.raises(ConfigError) as info:
+        load_config(path)
+    assert "given twice" not in str(info.value)
+
+
 def test_missing_config_file(tmp_path):
     with raises(ConfigError, "cannot read the config file"):
         load_config(tmp_path / "nope.yaml")
