@@ -196,5 +196,21 @@ def _main(args) -> int:
     return 1 if outcome.n_failed else 0
 
 
+def cli() -> None:
+    """``python -m rrm_fast.sweep`` and ``rrm-sweep``: :func:`main`, then the process ends.
+
+    Once main has returned, the result is written and closed, any cluster is shut down
+    and every message printed: the interpreter's teardown of numba, LLVM, pandas, xarray
+    and the run's objects (0.4 s after the default config, 13 % of its run) does nothing
+    a user needs, so the streams are flushed and the process exits at once.
+    """
+    import os
+
+    code = main()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(code)
+
+
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    cli()
