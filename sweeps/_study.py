@@ -1,4 +1,4 @@
-"""Shared helpers of the study scripts: provenance and Markdown tables.
+"""Shared helpers of the study scripts: the command line, provenance and Markdown tables.
 
 Not part of the package: each study script puts ``sweeps/`` on ``sys.path`` and imports
 this module. The numbers a results file shows come from the run it describes.
@@ -6,15 +6,40 @@ this module. The numbers a results file shows come from the run it describes.
 
 from __future__ import annotations
 
+import argparse
 import os
 import platform
 import subprocess
 import sys
 import time
+import warnings
 from datetime import datetime, timezone
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+
+
+def quick_or_full(description: str, here: Path, writes: str, argv=None):
+    """The command line of a study with a smoke mode: ``--quick`` and ``--outdir``.
+
+    Returns ``(quick, out, figures, work)``: the output folder (default ``here``), its
+    ``figures/`` and ``work/`` (created). A quick run's short profiles make missing error
+    bars expected, so its RRMWarnings are silenced.
+    """
+    import rrm_fast
+
+    parser = argparse.ArgumentParser(description=description)
+    parser.add_argument("--quick", action="store_true",
+                        help="a smoke run: small profiles and grid (numbers not a study)")
+    parser.add_argument("--outdir", type=Path, default=here,
+                        help=f"where {writes}, figures/ and work/ go (default: here)")
+    args = parser.parse_args(argv)
+    out = args.outdir.resolve()
+    work = out / "work"
+    work.mkdir(parents=True, exist_ok=True)
+    if args.quick:
+        warnings.simplefilter("ignore", rrm_fast.RRMWarning)
+    return args.quick, out, out / "figures", work
 
 
 def provenance(config_path: Path, started: float) -> str:

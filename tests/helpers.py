@@ -20,7 +20,8 @@ import time
 import pytest
 
 __all__ = ["squash", "assert_in", "assert_search", "search", "raises", "warns",
-           "sigint_as_from_a_terminal", "free_port", "start_dask_cluster", "stop_processes"]
+           "sigint_as_from_a_terminal", "free_port", "start_dask_cluster", "stop_processes",
+           "run_study_quick"]
 
 
 def squash(text) -> str:
@@ -136,3 +137,15 @@ def stop_processes(procs):
         except ProcessLookupError:
             pass
         p.wait(10)
+
+
+def run_study_quick(study, outdir):
+    """Run ``study/run.py --quick --outdir outdir`` (from the repository root) and check
+    that it succeeded and left the study's own (tracked) files untouched."""
+    tracked = {p: p.stat().st_mtime_ns for p in study.rglob("*") if p.is_file()}
+    done = subprocess.run([sys.executable, str(study / "run.py"), "--quick", "--outdir",
+                           str(outdir)], cwd=study.parents[1], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-3000:]
+    after = {p: p.stat().st_mtime_ns for p in study.rglob("*") if p.is_file()}
+    assert {p: t for p, t in after.items() if p in tracked} == tracked

@@ -5,9 +5,9 @@ profiles and grids (about 10 s) and writes into a temporary folder, never over t
 tracked results.md and figures/.
 """
 
-import subprocess
-import sys
 from pathlib import Path
+
+from helpers import run_study_quick
 
 REPO = Path(__file__).resolve().parents[1]
 STUDY = REPO / "sweeps" / "energy"
@@ -16,11 +16,7 @@ FIGURES = ("crr_vs_dissipation", "rolling_bias", "rolling_crr_C", "resolution",
 
 
 def test_energy_study_quick_mode_writes_its_report_elsewhere(tmp_path):
-    tracked = {p: p.stat().st_mtime_ns for p in STUDY.rglob("*") if p.is_file()}
-    done = subprocess.run([sys.executable, str(STUDY / "run.py"), "--quick", "--outdir",
-                           str(tmp_path)], cwd=REPO, capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
+    run_study_quick(STUDY, tmp_path)
     text = (tmp_path / "results.md").read_text()
     for heading in ("## Answer", "## (a) Energy consistency", "## (b) Why `rolling` goes",
                     "## (c) Profile resolution", "## (d) What to choose",
@@ -30,5 +26,3 @@ def test_energy_study_quick_mode_writes_its_report_elsewhere(tmp_path):
     for name in FIGURES:
         assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000, name
     assert (tmp_path / "work" / "energy.nc").is_file()  # scratch output stays in work/
-    after = {p: p.stat().st_mtime_ns for p in STUDY.rglob("*") if p.is_file()}
-    assert {p: t for p, t in after.items() if p in tracked} == tracked

@@ -7,9 +7,9 @@ and figures/.
 """
 
 import csv
-import subprocess
-import sys
 from pathlib import Path
+
+from helpers import run_study_quick
 
 REPO = Path(__file__).resolve().parents[1]
 STUDY = REPO / "sweeps" / "temperature"
@@ -18,11 +18,7 @@ FIGURES = ("crr_temperature_ws_cone", "crr_temperature_car", "slope_temperature"
 
 
 def test_temperature_study_quick_mode_writes_its_report_elsewhere(tmp_path):
-    tracked = {p: p.stat().st_mtime_ns for p in STUDY.rglob("*") if p.is_file()}
-    done = subprocess.run([sys.executable, str(STUDY / "run.py"), "--quick", "--outdir",
-                           str(tmp_path)], cwd=REPO, capture_output=True, text=True,
-                          timeout=300)
-    assert done.returncode == 0, done.stderr[-3000:]
+    run_study_quick(STUDY, tmp_path)
     text = (tmp_path / "README.md").read_text()
     for heading in ("## Answer", "**Against ISO 28580.**", "not the same quantity",
                     "**Most temperature-sensitive surfaces**",
@@ -39,5 +35,3 @@ def test_temperature_study_quick_mode_writes_its_report_elsewhere(tmp_path):
     for name in FIGURES:
         assert (tmp_path / "figures" / f"{name}.png").stat().st_size > 1000, name
     assert (tmp_path / "work" / "temperature.nc").is_file()  # scratch output in work/
-    after = {p: p.stat().st_mtime_ns for p in STUDY.rglob("*") if p.is_file()}
-    assert {p: t for p, t in after.items() if p in tracked} == tracked

@@ -488,9 +488,8 @@ def _local_cluster(workers):
             silence_logs=logging.CRITICAL,
         )
     finally:
-        if main:  # (None: a handler set outside Python, which cannot be put back)
-            signal.signal(signal.SIGINT,
-                          signal.default_int_handler if previous is None else previous)
+        if main:
+            hpc.restore_sigint(previous)
 
 
 def _connect(address, timeout):

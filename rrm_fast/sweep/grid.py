@@ -20,6 +20,7 @@ demand), and the keywords of a task's cells are built when the task is sent
 from __future__ import annotations
 
 import dataclasses
+import functools
 import glob
 import math
 import threading
@@ -698,9 +699,7 @@ def run_cell(setup):
     return run_areal(setup) if isinstance(setup, ArealSetup) else run(setup)
 
 
-_MALLOC = {"done": False}
-
-
+@functools.cache
 def retain_freed_memory() -> None:
     """Let this process reuse the memory it frees instead of returning it to the system.
 
@@ -711,9 +710,6 @@ def retain_freed_memory() -> None:
     than one). Raising the mmap and trim thresholds (glibc's mallopt) keeps the pages.
     Once per process; nothing where the C library is not glibc.
     """
-    if _MALLOC["done"]:
-        return
-    _MALLOC["done"] = True
     import ctypes
     import ctypes.util
 

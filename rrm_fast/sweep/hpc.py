@@ -81,10 +81,15 @@ def _dask_jobqueue():
     previous = signal.getsignal(signal.SIGINT)
     try:
         import dask_jobqueue
-    finally:  # (None: a handler set outside Python: Python's own is the one to restore)
-        signal.signal(signal.SIGINT,
-                      signal.default_int_handler if previous is None else previous)
+    finally:
+        restore_sigint(previous)
     return dask_jobqueue
+
+
+def restore_sigint(previous) -> None:
+    """Put back the SIGINT handler ``previous`` (from signal.signal or getsignal); None,
+    a handler set outside Python, cannot be put back: Python's own takes its place."""
+    signal.signal(signal.SIGINT, signal.default_int_handler if previous is None else previous)
 
 
 @contextlib.contextmanager
@@ -109,9 +114,8 @@ def sigint_deferred():
     previous = signal.signal(signal.SIGINT, hold)
     try:
         yield
-    finally:  # (None: a handler set outside Python: Python's own is the one to restore)
-        signal.signal(signal.SIGINT,
-                      signal.default_int_handler if previous is None else previous)
+    finally:
+        restore_sigint(previous)
     if caught:
         raise KeyboardInterrupt
 

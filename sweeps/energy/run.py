@@ -17,11 +17,9 @@ Scratch output (the sweep's NetCDF) goes to ``work/`` under the output folder, w
 ignores.
 """
 
-import argparse
 import math
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -539,22 +537,13 @@ def sweep_config(quick, work):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke run: small profiles and grid (numbers not a study)")
-    parser.add_argument("--outdir", type=Path, default=HERE,
-                        help="where results.md, figures/ and work/ go (default: here)")
-    args = parser.parse_args(argv)
     started = time.time()
-    size = SIZES["quick" if args.quick else "full"]
-    out = args.outdir.resolve()
-    figs, work = out / "figures", out / "work"
-    work.mkdir(parents=True, exist_ok=True)
-    if args.quick:  # short profiles: a missing error bar is expected, not news
-        warnings.simplefilter("ignore", rrm_fast.RRMWarning)
-    config_path = sweep_config(args.quick, work)
+    quick, out, figs, work = _study.quick_or_full(__doc__.splitlines()[0], HERE,
+                                                  "results.md", argv)
+    size = SIZES["quick" if quick else "full"]
+    config_path = sweep_config(quick, work)
     ds = rrm_fast.sweep.run(str(config_path), fresh=True,
-                            output=None if args.quick else str(work / "energy.nc"))
+                            output=None if quick else str(work / "energy.nc"))
 
     # (a) which readings are energy-consistent
     flat = flat_audit(size)
@@ -590,7 +579,7 @@ def main(argv=None):
                  path=figs / "crr_mpd_patch")
     plt.close("all")
 
-    text = render(ds, size, args.quick, dict(
+    text = render(ds, size, quick, dict(
         flat=flat, audit=audit, summary=summary, car=car, car_medians=car_medians,
         n_neg=n_neg, n_all=n_all,
         neg=neg_rows, st10=st10, seg=seg_rows, seg_data=seg_data, n_seg=len(segments),

@@ -13,11 +13,9 @@ only (README.md says why it is not the same quantity). Run from the repository r
 The sweep's NetCDF goes to ``work/`` under the output folder (not tracked).
 """
 
-import argparse
 import csv
 import sys
 import time
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -405,20 +403,10 @@ d ln a_T / dT at 25 degC: {wlf25:.4f}. "-": Crr <= 0 next to 25 degC.
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="a smoke run: small profiles and grid (numbers not a study)")
-    parser.add_argument("--outdir", type=Path, default=HERE,
-                        help="where README.md, results.csv, figures/ and work/ go "
-                             "(default: here)")
-    args = parser.parse_args(argv)
     started = time.time()
-    out = args.outdir.resolve()
-    figs, work = out / "figures", out / "work"
-    work.mkdir(parents=True, exist_ok=True)
-    if args.quick:  # short profiles: a missing error bar is expected, not news
-        warnings.simplefilter("ignore", rrm_fast.RRMWarning)
-    config_path = sweep_config(args.quick, work)
+    quick, out, figs, work = _study.quick_or_full(__doc__.splitlines()[0], HERE,
+                                                  "README.md, results.csv", argv)
+    config_path = sweep_config(quick, work)
     ds = rrm_fast.sweep.run(str(config_path), fresh=True, output=str(work / "temperature.nc"))
     T = ds["temperature"].values
     rows = curves(ds)
@@ -428,7 +416,7 @@ def main(argv=None):
     figure_slopes(rows, T, figs / "slope_temperature")
     figure_sensitivity(rows, T, figs / "sensitivity_25C")
     plt.close("all")
-    (out / "README.md").write_text(render(ds, rows, T, args.quick, config_path, started))
+    (out / "README.md").write_text(render(ds, rows, T, quick, config_path, started))
     print(f"wrote {out / 'README.md'} in {time.time() - started:.0f} s")
     return out / "README.md"
 

@@ -10,6 +10,21 @@ import pytest
 WS = {"radius": 0.029, "width": 0.060, "load": 130.67, "speed": 4.31}
 
 
+def profiles_config(tmp_path, profiles, **changes):
+    """A synchronous config of the WS tire on ``profiles`` (K 3e8, C 1e4, mu_loc 1e-3,
+    no axes), the output in tmp_path; ``changes`` replace top-level sections."""
+    c = {
+        "output": str(tmp_path / "grid.nc"),
+        "model": {"mu_loc": 1.0e-3},
+        "tire": dict(WS),
+        "rubber": {"K": 3.0e8, "C": 1.0e4},
+        "profiles": copy.deepcopy(profiles),
+        "execution": {"scheduler": "synchronous"},
+    }
+    c.update(copy.deepcopy(changes))
+    return c
+
+
 def write_text_profile(path, n=1600, dx=5e-5, amplitude=0.2e-3, wavelength=5e-3):
     """A sine profile as a two-column text file in mm (x, z)."""
     x = np.arange(n) * dx

@@ -3,7 +3,6 @@ spacing of a resampled file, a non-ISO ``spacing`` marked in ``texture_note``, a
 ``lines:`` stack resampled to more rows than it has with the default strip. Profiles are
 resolved only (no cells run): well under a second."""
 
-import copy
 
 import numpy as np
 
@@ -11,19 +10,8 @@ import rrm_fast.sweep as sweep
 from rrm_fast.sweep import store
 from rrm_fast.sweep.grid import resolve_profiles
 
-from conftest import WS
+from conftest import profiles_config as config
 from helpers import assert_in
-
-
-def config(tmp_path, profiles):
-    return copy.deepcopy({
-        "output": str(tmp_path / "grid.nc"),
-        "model": {"mu_loc": 1.0e-3},
-        "tire": dict(WS),
-        "rubber": {"K": 3.0e8, "C": 1.0e4},
-        "profiles": profiles,
-        "execution": {"scheduler": "synchronous"},
-    })
 
 
 def write_csv(path, dx, length=0.6):

@@ -2,7 +2,6 @@
 rows and y_range), G as an axis, and the per-row results crr_row(row) and load_row(row).
 Small synchronous sweeps on 0.1 m strips of a few rows, a second or two each."""
 
-import copy
 import warnings
 
 import numpy as np
@@ -15,7 +14,7 @@ from rrm_fast.errors import ConfigError, ProfileError, RRMError
 from rrm_fast.model import plan_cell
 from rrm_fast.sweep.grid import COUPLED_COST, build_grid, estimate_costs, resolve_profiles
 
-from conftest import WS
+from conftest import WS, profiles_config as config
 from helpers import assert_in, raises
 
 DX = 1.0e-4
@@ -26,19 +25,6 @@ VALUES = ("crr", "crr_std", "crr_moment", "contact_fraction", "delta_mean")
 def line_heights():
     x = np.arange(N) * DX
     return 0.2e-3 * np.sin(2 * np.pi * x / 5e-3) + 0.05e-3 * np.sin(2 * np.pi * x / 1.3e-3)
-
-
-def config(tmp_path, profiles, **changes):
-    c = {
-        "output": str(tmp_path / "grid.nc"),
-        "model": {"mu_loc": 1.0e-3},
-        "tire": dict(WS),
-        "rubber": {"K": 3.0e8, "C": 1.0e4},
-        "profiles": profiles,
-        "execution": {"scheduler": "synchronous"},
-    }
-    c.update(copy.deepcopy(changes))
-    return c
 
 
 @pytest.fixture
