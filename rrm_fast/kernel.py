@@ -613,10 +613,90 @@ def _window_tangential(force, phi, first, sums):
         q += 1
 
 
+# --- the averaging sums (MODEL.md "Averaging", "Energy audit") --------------------------
+# Each time loop reduces its per-step values as it goes, into one float64 row per cell:
+# per mu value (MU_STRIDE entries from q * MU_STRIDE) the batch-means block sums of
+# Crr_n, the running block (the tail once the loop ends), sum (Crr_n - c) and
+# sum (Crr_n - c)^2 with c = Crr_{n_warm}, and the locked element-steps; the same for
+# S_n / W (the audit's friction-free Crr_n, as row q = n_mu: summed exactly as Crr_n, so
+# that at mu = 0, where the two series are the same numbers, their means are too); then
+# the CELL_SUMS. Every sum runs over n = n_warm..N_s-1 in step order from +0.0, in the same
+# operations in every loop (and in _series_averages, for the loops that store per-step
+# values only), so a cell's sums have the same bits alone, in a batch and from its
+# stored series. The per-step outputs are written only when asked for.
+
+MAX_BLOCKS = 31  # blocks of >= (N_s - n_warm) // 16 steps: at most 31 complete ones
+MU_STRIDE = MAX_BLOCKS + 4
+CELL_SUMS = ("delta", "load", "moment", "contact", "damped", "released")
+
+
+def averages_size(n_mu):
+    """Length of one cell's row of averaging sums."""
+    return (n_mu + 1) * MU_STRIDE + len(CELL_SUMS)
+
+
+@njit(nogil=True, inline="always")
+def _average_mu(acc, shift, q, x, n_locked, n, n_warm):
+    """Add Crr_n(mu_q) = x of an averaging step n (and its locked count) to the sums."""
+    o = q * MU_STRIDE + MAX_BLOCKS
+    if n == n_warm:
+        shift[q] = x
+    dev = x - shift[q]
+    acc[o] += x
+    acc[o + 1] += dev
+    acc[o + 2] += dev * dev
+    acc[o + 3] += n_locked
+
+
+@njit(nogil=True, inline="always")
+def _average_cell(acc, shift, n_mu, delta, total, moment, contact, damped, released, slope,
+                  n, n_warm):
+    """Add an averaging step's per-cell values (S_n / W, then CELL_SUMS) to the sums."""
+    _average_mu(acc, shift, n_mu, slope, 0, n, n_warm)
+    o = (n_mu + 1) * MU_STRIDE
+    acc[o] += delta
+    acc[o + 1] += total
+    acc[o + 2] += moment
+    acc[o + 3] += contact
+    acc[o + 4] += damped
+    acc[o + 5] += released
+
+
+@njit(nogil=True, inline="always")
+def _end_block(acc, n_mu, n, n_warm, block, n_blocks):
+    """After averaging step n: close block k if n is its last step (k < n_blocks)."""
+    done = n - n_warm + 1
+    if done % block == 0 and done // block <= n_blocks:
+        k = done // block - 1
+        for q in range(n_mu + 1):
+            o = q * MU_STRIDE
+            acc[o + k] = acc[o + MAX_BLOCKS]
+            acc[o + MAX_BLOCKS] = 0.0
+
+
+@njit(nogil=True, cache=True)
+def _series_averages(crr, locked, cell, n_warm, block, n_blocks, acc):
+    """The averaging sums of stored per-step values, as the time loops form them.
+
+    ``crr``, ``locked``: [mu, n]; ``cell``: [1 + len(CELL_SUMS), n], S_n / W first (zeros
+    for sums not computed). For the loops that keep per-step values only (Maxwell arms,
+    areal, the numpy reference).
+    """
+    n_mu = crr.shape[0]
+    shift = np.zeros(n_mu + 1)
+    acc[:] = 0.0
+    for n in range(n_warm, crr.shape[1]):
+        for q in range(n_mu):
+            _average_mu(acc, shift, q, crr[q, n], locked[q, n], n, n_warm)
+        _average_cell(acc, shift, n_mu, cell[1, n], cell[2, n], cell[3, n], cell[4, n],
+                      cell[5, n], cell[6, n], cell[0, n], n, n_warm)
+        _end_block(acc, n_mu, n, n_warm, block, n_blocks)
+
+
 @njit(nogil=True, cache=True)
 def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, delta_start,
-          chunk, audit, crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t,
-          released_t, stored_t, slope_t):
+          n_steps, chunk, audit, n_warm, block, n_blocks, series, acc, crr_t, delta_t, load_t,
+          moment_t, contact_t, locked_t, damped_t, released_t, stored_t, slope_t):
     """Step all tread elements over the profile (MODEL.md "Step 2"), one row per step.
 
     Parameters
@@ -635,7 +715,11 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     delta_start : float  warm start of the first load-balance solve [m]
     chunk : int  steps per block of the Eq. 2 factor table (kept small enough to stay in
         cache: a table over a whole long profile made ten mu values cost 2.6x one)
-    audit : bool  compute the energy audit's sums (False leaves their outputs unwritten)
+    n_steps : int  N_s
+    audit : bool  compute the energy audit's sums (False leaves them 0 and unwritten)
+    n_warm, block, n_blocks : int  the averaging range and its batch-means blocks
+    series : bool  write the per-step outputs (else they are not touched: may be empty)
+    acc : float64[averages_size(n_mu)]  out: the averaging sums (see _average_mu)
     crr_t, delta_t, load_t, moment_t, contact_t, locked_t : outputs per step n
         Crr_n(mu) (NaN where locked; [mu, n]), delta_n [m], sum F_k [N], crr_moment_n,
         in-contact / rubber slots, locked element count ([mu, n]).
@@ -647,8 +731,7 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     """
     n_slots = 2 * half_slots + 1
     n_pad = h.shape[0]
-    n_mu = crr_t.shape[0]
-    n_steps = crr_t.shape[1]
+    n_mu = mu.shape[0]
     target = load / area
     road, rubber_below, slope = _road_arrays(z, void, dx, n_pad)
     w = np.zeros(z.shape[0] + n_pad if rolling else n_pad)
@@ -665,6 +748,8 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     # when the block ends: one write stream instead of two per mu value
     crr_block = np.empty((chunk, n_mu))
     locked_block = np.empty((chunk, n_mu), dtype=np.int64)
+    acc[:] = 0.0
+    shift = np.zeros(n_mu + 1)
     beta_v = _splat4(beta)
     area_v = _splat4(area)
     d = delta_start
@@ -686,24 +771,28 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
         d, in_contact = _window_newton(a, target, guess, count, total)  # Eq. 3
         # Forces, states and Eq. 4 for the first mu in one pass (and the audit's sums).
         if audit:
-            total, acc, acc_s, damped, released, stored = _window_update(
+            total, acc0, acc_s, damped, released, stored = _window_update(
                 a, wn, phi[0, o:o + n_pad], slope[first:first + n_pad], d, area_v, beta_v,
                 force)
             if rolling:  # the element on sample `first` leaves the window with its state
                 released += wn[0] * wn[0]
-            damped_t[n] = damped
-            released_t[n] = released
-            stored_t[n] = stored
-            slope_t[n] = acc_s / load
+            if series:
+                damped_t[n] = damped
+                released_t[n] = released
+                stored_t[n] = stored
+                slope_t[n] = acc_s / load
         else:
-            total, acc = _window_force(a, wn, phi[0, o:o + n_pad], d, area_v, beta_v, force)
+            total, acc0 = _window_force(a, wn, phi[0, o:o + n_pad], d, area_v, beta_v, force)
+            acc_s, damped, released = 0.0, 0.0, 0.0
         moment = _window_dot(force, h_slope) if with_moment else 0.0
-        delta_t[n] = d
-        load_t[n] = total
-        moment_t[n] = moment / load
-        contact_t[n] = in_contact / (rubber_below[last] - rubber_below[first])
+        contact = in_contact / (rubber_below[last] - rubber_below[first])
+        if series:
+            delta_t[n] = d
+            load_t[n] = total
+            moment_t[n] = moment / load
+            contact_t[n] = contact
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
-        sums[0] = acc
+        sums[0] = acc0
         _window_tangential(force, phi, o, sums)
         for q in range(n_mu):
             n_locked = 0
@@ -713,7 +802,13 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
                         n_locked += 1
             locked_block[o, q] = n_locked
             crr_block[o, q] = sums[q] / load if n_locked == 0 else math.nan
-        if o == chunk - 1 or n == n_steps - 1:
+            if n >= n_warm:
+                _average_mu(acc, shift, q, crr_block[o, q], n_locked, n, n_warm)
+        if n >= n_warm:
+            _average_cell(acc, shift, n_mu, d, total, moment / load, contact, damped,
+                          released, acc_s / load, n, n_warm)
+            _end_block(acc, n_mu, n, n_warm, block, n_blocks)
+        if series and (o == chunk - 1 or n == n_steps - 1):
             start = n - o
             for q in range(n_mu):
                 for i in range(o + 1):
@@ -1282,23 +1377,59 @@ def _batch_tangential(force, phi, o, part, out):
         q += 1
 
 
+@njit(nogil=True, inline="always")
+def _average_lanes(red, q, x, n_locked, n_v, n0_v):
+    """:func:`_average_mu` in every lane: lanes with n < n_warm keep their sums."""
+    b = BATCH
+    o = 5 * q * b
+    shift = _where_eq(n_v, n0_v, x, _loadb(red, o + b))
+    dev = x - shift
+    _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
+    _store(red, o + b, shift)
+    _store(red, o + 2 * b, _where_lt(n_v, n0_v, _loadb(red, o + 2 * b),
+                                     _loadb(red, o + 2 * b) + dev))
+    _store(red, o + 3 * b, _where_lt(n_v, n0_v, _loadb(red, o + 3 * b),
+                                     _loadb(red, o + 3 * b) + dev * dev))
+    _store(red, o + 4 * b, _where_lt(n_v, n0_v, _loadb(red, o + 4 * b),
+                                     _loadb(red, o + 4 * b) + n_locked))
+
+
+@njit(nogil=True, inline="always")
+def _add_lanes(red, k, n_v, n0_v, x):
+    o = k * BATCH
+    _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
+
+
+@njit(nogil=True, inline="always")
+def _average_lanes_cell(red, k, n_v, n0_v, delta, total, moment, contact, damped, released):
+    """The CELL_SUMS of :func:`_average_cell` in every lane (from vector ``k`` of ``red``)."""
+    _add_lanes(red, k, n_v, n0_v, delta)
+    _add_lanes(red, k + 1, n_v, n0_v, total)
+    _add_lanes(red, k + 2, n_v, n0_v, moment)
+    _add_lanes(red, k + 3, n_v, n0_v, contact)
+    _add_lanes(red, k + 4, n_v, n0_v, damped)
+    _add_lanes(red, k + 5, n_v, n0_v, released)
+
+
 @njit(nogil=True, cache=True)
 def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots,
-                delta_start, chunk, audit, crr_t, delta_t, load_t, moment_t, contact_t, locked_t,
-                damped_t, released_t, stored_t, slope_t):
+                delta_start, n_steps, chunk, audit, n_warm, block, n_blocks, series, acc_out,
+                crr_t, delta_t, load_t, moment_t, contact_t, locked_t, damped_t, released_t,
+                stored_t, slope_t):
     """:func:`_roll` for B = ``BATCH`` cells of one profile, window, tread and mu list.
 
     ``beta``, ``area``, ``load``, ``delta_start`` are float64[B], one value per cell (their
-    speeds, K, C, loads may differ). Outputs are flat, one contiguous block per cell:
-    ``crr_t`` and ``locked_t`` [cell, mu, n] (``locked_t`` zeroed by the caller), the
-    others [cell, n]. Every lane gives the bits :func:`_roll` gives for that cell alone.
+    speeds, K, C, loads may differ), and so are ``n_warm``, ``block``, ``n_blocks`` (whole
+    numbers). ``acc_out`` is [cell, averages_size(n_mu)]. The per-step outputs (only with
+    ``series``) are flat, one contiguous block per cell: ``crr_t`` and ``locked_t`` [cell,
+    mu, n] (``locked_t`` zeroed by the caller), the others [cell, n]. Every lane gives the
+    bits :func:`_roll` gives for that cell alone.
     """
     b = BATCH
     n_slots = 2 * half_slots + 1
     n_pad = h.shape[0]
     n_rows = n_pad // CLASSES
     n_mu = mu.shape[0]
-    n_steps = delta_t.shape[0] // b
     per_cell = n_mu * n_steps  # stride between cells of crr_t and locked_t
     road, rubber_below, slope = _road_arrays(z, void, dx, n_pad)
     voids = rubber_below[z.shape[0]] < z.shape[0]
@@ -1318,6 +1449,18 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     target = load_v / area_v
     d = _loadb(delta_start, 0)
     d_prev = d
+    # the averaging sums as vectors over the cells: per mu (running block, c, the two
+    # deviation sums, locked), then CELL_SUMS; closed blocks per [mu, block, cell]
+    red = _aligned_zeros((5 * (n_mu + 1) + len(CELL_SUMS)) * b)
+    blocks = np.zeros(((n_mu + 1) * MAX_BLOCKS + 1) * b)
+    n0_v = _loadb(n_warm, 0)
+    zero_v = _splatb(0.0)
+    nan_v = _splatb(math.nan)
+    ends = _aligned_zeros(b)  # the step that closes each cell's next block (inf: none)
+    closed = np.zeros(b, dtype=np.int64)
+    for c in range(b):
+        ends[c] = n_warm[c] + block[c] - 1.0 if n_blocks[c] >= 1.0 else math.inf
+    lk = _aligned_zeros(b)
     for n in range(n_steps):
         first = n + 1
         last = first + n_slots
@@ -1336,34 +1479,66 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
             if rolling:  # the element on sample `first` leaves the window with its state
                 leaving = _loadb(w, ((first % CLASSES) * sample_rows + first // CLASSES) * b)
                 released = released + leaving * leaving
-            _put(damped_t, n, n_steps, damped)
-            _put(released_t, n, n_steps, released)
-            _put(stored_t, n, n_steps, stored)
-            _put(slope_t, n, n_steps, acc_s / load_v)
+            if series:
+                _put(damped_t, n, n_steps, damped)
+                _put(released_t, n, n_steps, released)
+                _put(stored_t, n, n_steps, stored)
+                _put(slope_t, n, n_steps, acc_s / load_v)
         if with_moment:
             moment = _batch_dot(a, h_slope, part)  # a holds F now
         else:
             moment = _splatb(0.0)
-        _put(delta_t, n, n_steps, d)
-        _put(load_t, n, n_steps, total)
-        _put(moment_t, n, n_steps, moment / load_v)
-        _put(contact_t, n, n_steps,
-             in_contact / _splatb(rubber_below[last] - rubber_below[first]))
+        contact = in_contact / _splatb(rubber_below[last] - rubber_below[first])
+        if series:
+            _put(delta_t, n, n_steps, d)
+            _put(load_t, n, n_steps, total)
+            _put(moment_t, n, n_steps, moment / load_v)
+            _put(contact_t, n, n_steps, contact)
         _store(sums, 0, acc)
         _batch_tangential(a, phi, o, part, sums)
+        n_v = _splatb(float(n))
         for q in range(n_mu):
-            out = q * n_steps + n
-            _put(crr_t, out, per_cell, _loadb(sums, q * b) / load_v)
+            x = _loadb(sums, q * b) / load_v
+            n_locked = zero_v
             if locked[q, o + n_slots] != locked[q, o]:
+                for c in range(b):
+                    lk[c] = 0.0
                 for i in range(n_slots):
                     if locked[q, o + i + 1] != locked[q, o + i]:
                         fi = ((i % CLASSES) * n_rows + i // CLASSES) * b
                         for c in range(b):
                             if a[fi + c] > 0.0:  # F_k of slot i
-                                locked_t[out + c * per_cell] += 1
-                for c in range(b):
-                    if locked_t[out + c * per_cell] > 0:
-                        crr_t[out + c * per_cell] = math.nan
+                                lk[c] += 1.0
+                n_locked = _loadb(lk, 0)
+                x = _where_gt(n_locked, zero_v, nan_v, x)
+                if series:
+                    for c in range(b):
+                        locked_t[q * n_steps + n + c * per_cell] = int(lk[c])
+            if series:
+                _put(crr_t, q * n_steps + n, per_cell, x)
+            _average_lanes(red, q, x, n_locked, n_v, n0_v)
+        _average_lanes(red, n_mu, acc_s / load_v, zero_v, n_v, n0_v)  # S_n / W
+        _average_lanes_cell(red, 5 * (n_mu + 1), n_v, n0_v, d, total, moment / load_v,
+                            contact, damped, released)
+        if _any_eq(n_v, _loadb(ends, 0)):
+            for c in range(b):
+                if ends[c] == n:
+                    for q in range(n_mu + 1):
+                        blocks[(q * MAX_BLOCKS + closed[c]) * b + c] = red[5 * q * b + c]
+                        red[5 * q * b + c] = 0.0
+                    closed[c] += 1
+                    ends[c] = ends[c] + block[c] if closed[c] < n_blocks[c] else math.inf
+    for c in range(b):
+        row = acc_out[c]
+        row[:] = 0.0
+        for q in range(n_mu + 1):
+            o = q * MU_STRIDE
+            for k in range(MAX_BLOCKS):
+                row[o + k] = blocks[(q * MAX_BLOCKS + k) * b + c]
+            for k in range(4):  # running block (the tail), the deviation sums, locked
+                row[o + MAX_BLOCKS + k] = red[(5 * q + (k if k == 0 else k + 1)) * b + c]
+        for k in range(len(CELL_SUMS)):
+            row[(n_mu + 1) * MU_STRIDE + k] = red[(5 * (n_mu + 1) + k) * b + c]
 
 
 # ---------------------------------------------------------------------------------------
@@ -1387,17 +1562,19 @@ def padded_window(h, h_slope):
 AUDIT_KEYS = ("damped", "released", "stored", "slope")  # the energy audit's per-step sums
 
 
-def _outputs(n_mu, n_steps, cells=None, audit=True):
+def _outputs(n_mu, n_steps, cells=None, audit=True, series=True):
     """The per-step output arrays; with ``cells``, one leading row per cell.
 
-    Without ``audit`` the audit's arrays are empty (the kernels leave them unwritten).
+    Without ``audit`` the audit's arrays are empty, and without ``series`` all of them
+    (the kernels leave them unwritten).
     """
     lead = () if cells is None else (cells,)
-    out = {k: np.empty(lead + ((n_mu, n_steps) if k == "crr" else (n_steps,)))
+    n = n_steps if series else 0
+    out = {k: np.empty(lead + ((n_mu, n) if k == "crr" else (n,)))
            for k in ("crr", "delta", "load", "moment", "contact")}
     for k in AUDIT_KEYS:
-        out[k] = np.empty(lead + (n_steps if audit else 0,))
-    out["locked"] = np.zeros(lead + (n_mu, n_steps), dtype=np.int64)
+        out[k] = np.empty(lead + (n if audit else 0,))
+    out["locked"] = np.zeros(lead + (n_mu, n), dtype=np.int64)
     return out
 
 
@@ -1405,56 +1582,98 @@ _ORDER = ("crr", "delta", "load", "moment", "contact", "locked", "damped", "rele
           "stored", "slope")
 
 
-def _without_audit(out, audit):
-    """The dict a caller sees: the audit's keys only when they were computed."""
-    return out if audit else {k: v for k, v in out.items() if k not in AUDIT_KEYS}
+def _returned(out, audit, series, averages):
+    """The dict a caller sees: ``averages``, and the per-step arrays that were computed."""
+    got = {} if not series else out if audit else {
+        k: v for k, v in out.items() if k not in AUDIT_KEYS}
+    return dict(got, averages=averages)
+
+
+def _averaging(averaging, n_steps):
+    """(n_warm, block, n_blocks); None: every step, one block."""
+    n_warm, block, n_blocks = (0, n_steps, 1) if averaging is None else averaging
+    if not (0 <= n_warm < n_steps and block >= 1 and 0 <= n_blocks <= MAX_BLOCKS
+            and n_blocks * block <= n_steps - n_warm):
+        raise ValueError(f"averaging = {averaging!r}: not (n_warm, block, n_blocks) within "
+                         f"{n_steps} steps and {MAX_BLOCKS} blocks.")
+    return int(n_warm), int(block), int(n_blocks)
 
 
 def run_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start, n_steps,
-               chunk=CHUNK, audit=True):
-    """Allocate the per-step outputs for ``n_steps`` steps and run the compiled time loop.
+               chunk=CHUNK, audit=True, averaging=None, series=True):
+    """Run the compiled time loop for ``n_steps`` steps.
 
-    Returns a dict of per-step arrays: ``crr`` (n_mu, N_s), ``delta``, ``load``,
-    ``moment``, ``contact``, ``locked`` (n_mu, N_s): one contiguous row per mu; with
-    ``audit`` also the audit sums ``damped``, ``released``, ``stored``, ``slope`` (N_s,).
+    Returns a dict: ``averages``, the row of averaging sums over the steps n_warm..N_s-1
+    of ``averaging`` = (n_warm, block, n_blocks) (see :func:`_average_mu`), and with
+    ``series`` the per-step arrays ``crr`` (n_mu, N_s), ``delta``, ``load``, ``moment``,
+    ``contact``, ``locked`` (n_mu, N_s): one contiguous row per mu; with ``audit`` also
+    the audit sums ``damped``, ``released``, ``stored``, ``slope`` (N_s,).
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
+    n_warm, block, n_blocks = _averaging(averaging, n_steps)
     half_slots = (h.shape[0] - 1) // 2
     hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
-    out = _outputs(mu.shape[0], n_steps, audit=audit)
+    out = _outputs(mu.shape[0], n_steps, audit=audit, series=series)
+    averages = np.empty(averages_size(mu.shape[0]))
     _roll(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
           bool(rolling), float(beta), float(area), float(load), int(half_slots),
-          float(delta_start), int(chunk), bool(audit), *(out[k] for k in _ORDER))
-    return _without_audit(out, audit)
+          float(delta_start), int(n_steps), int(chunk), bool(audit), n_warm, block, n_blocks,
+          bool(series), averages, *(out[k] for k in _ORDER))
+    return _returned(out, audit, series, averages)
 
 
 def run_batch_kernel(z, h, h_slope, void, mu, dx, rolling, beta, area, load, delta_start,
-                     n_steps, chunk=CHUNK, audit=True):
+                     n_steps, chunk=CHUNK, audit=True, averaging=None, series=True):
     """The batched time loop for up to ``BATCH`` cells; one :func:`run_kernel` dict per cell.
 
-    ``beta``, ``area``, ``load`` and ``delta_start`` hold one value per cell; everything
-    else is shared. Fewer than ``BATCH`` cells are padded with copies of the first, whose
-    results are dropped. Each returned dict equals ``run_kernel`` on that cell, bit for bit.
+    ``beta``, ``area``, ``load``, ``delta_start`` and ``averaging`` (None or a tuple per
+    cell) hold one value per cell; everything else is shared. Fewer than ``BATCH`` cells
+    are padded with copies of the first, whose results are dropped. Each returned dict
+    equals ``run_kernel`` on that cell, bit for bit.
     """
     z = np.ascontiguousarray(z, dtype=np.float64)
     mu = np.ascontiguousarray(mu, dtype=np.float64)
     per_cell = [np.atleast_1d(np.asarray(x, dtype=np.float64)) for x in (beta, area, load,
                                                                           delta_start)]
     n_cells = per_cell[0].shape[0]
-    if not 1 <= n_cells <= BATCH or any(x.shape != (n_cells,) for x in per_cell):
+    if averaging is None:
+        averaging = [None] * n_cells
+    if (not 1 <= n_cells <= BATCH or any(x.shape != (n_cells,) for x in per_cell)
+            or len(averaging) != n_cells):
         raise ValueError(f"run_batch_kernel takes 1..{BATCH} cells, one value each of beta, "
-                         f"area, load and delta_start; got shapes "
-                         f"{[x.shape for x in per_cell]}.")
+                         f"area, load, delta_start and averaging; got shapes "
+                         f"{[x.shape for x in per_cell]} and {len(averaging)} averaging.")
+    ranges = np.array([_averaging(a, n_steps) for a in averaging], dtype=np.float64).T
+    per_cell += list(ranges)
     lanes = [np.concatenate([x, np.full(BATCH - n_cells, x[0])]) for x in per_cell]
     half_slots = (h.shape[0] - 1) // 2
     hp, sp = padded_window(np.asarray(h, dtype=np.float64), np.asarray(h_slope, dtype=np.float64))
     n_mu = mu.shape[0]
-    out = _outputs(n_mu, n_steps, BATCH, audit=audit)
+    out = _outputs(n_mu, n_steps, BATCH, audit=audit, series=series)
+    averages = np.empty((BATCH, averages_size(n_mu)))
     _roll_batch(z, hp, sp, np.ascontiguousarray(void, dtype=np.float64), mu, float(dx),
-                bool(rolling), *lanes[:3], int(half_slots), lanes[3], int(chunk), bool(audit),
+                bool(rolling), *lanes[:3], int(half_slots), lanes[3], int(n_steps), int(chunk),
+                bool(audit), *lanes[4:], bool(series), averages,
                 *(out[k].reshape(-1) for k in _ORDER))
-    return [_without_audit({k: out[k][c] for k in _ORDER}, audit) for c in range(n_cells)]
+    return [_returned({k: out[k][c] for k in _ORDER}, audit, series, averages[c])
+            for c in range(n_cells)]
+
+
+def series_averages(steps, averaging):
+    """The ``averages`` row of stored per-step outputs (``steps`` as :func:`run_kernel`
+    returns them with ``series``; the audit's sums 0 where absent)."""
+    crr = np.ascontiguousarray(steps["crr"], dtype=np.float64)
+    n_warm, block, n_blocks = _averaging(averaging, crr.shape[1])
+    cell = np.zeros((1 + len(CELL_SUMS), crr.shape[1]))
+    for k, name in enumerate(("slope",) + CELL_SUMS):
+        series = steps.get(name)
+        if series is not None and len(series):
+            cell[k] = series
+    averages = np.empty(averages_size(crr.shape[0]))
+    _series_averages(crr, np.ascontiguousarray(steps["locked"], dtype=np.int64), cell, n_warm,
+                     block, n_blocks, averages)
+    return averages
 
 
 def run_arms_kernel(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, delta_start,

@@ -19,7 +19,8 @@ import numpy as np
 from . import metadata
 from .contact import Window, contact_window
 from .errors import ParameterError, ProfileError, RRMWarning
-from .kernel import BATCH, run_arms_kernel, run_batch_kernel, run_kernel
+from .kernel import (BATCH, CELL_SUMS, MAX_BLOCKS, MU_STRIDE, run_arms_kernel,
+                     run_batch_kernel, run_kernel, series_averages)
 from .params import PARAMETERS, REQUIRED, check
 from .reference import _phi1, _phi2, prony_step
 from .rubber import RUBBERS, Arrhenius, Rubber, WLF, check_prony, shift_factor
@@ -53,6 +54,7 @@ class Result:
     crr_sem: np.ndarray
     sem_block: int
     steps: dict | None = field(default=None, repr=False)
+    load_mean: float = math.nan  # mean sum F_k over the averaging steps [N] (= W to rounding)
 
 
 @dataclass(frozen=True)
@@ -512,63 +514,88 @@ def energy_steps(setup: Setup, steps: dict) -> tuple[np.ndarray, np.ndarray]:
     would drop the spring energy the arms hold compressed: crr_dissipation on a flat
     rolling + circle road then fell 3-8 % short of crr_moment).
     """
+    damper, released, arms = _energy_factors(setup, "arms" in steps)
+    patch = setup.params["width"] * setup.dx
+    stored = 0.5 * patch * setup.params["K"] * steps["stored"]
+    dissipated = damper * steps["damped"] + released * steps["released"]
+    if "arms" in steps:
+        return dissipated + arms * steps["arms"], stored + patch * steps["arms_stored"]
+    return dissipated, stored
+
+
+def _energy_factors(setup: Setup, with_arms: bool) -> tuple[float, float, float]:
+    """The factors of the damper sum, the released sum and the arms' loss in D_n [J]."""
     p = setup.params
     dt = setup.dx / p["speed"]
     patch = p["width"] * setup.dx
-    damper = patch * p["C"] / dt
-    stored = 0.5 * patch * p["K"] * steps["stored"]
-    if "arms" in steps:
-        dissipated = (damper * steps["damped"] + 0.5 * patch * p["K"] * steps["released"]
-                      + patch * steps["arms"])
-        return dissipated, stored + patch * steps["arms_stored"]
-    released = patch * p["K"] * p["C"] / (2.0 * p["C"] + p["K"] * dt)
-    dissipated = damper * steps["damped"] + released * steps["released"]
-    return dissipated, stored
+    if with_arms:
+        return patch * p["C"] / dt, 0.5 * patch * p["K"], patch
+    return patch * p["C"] / dt, patch * p["K"] * p["C"] / (2.0 * p["C"] + p["K"] * dt), 0.0
 
 
 SEM_BLOCKS = 16  # batch means: the number of blocks once the profile is long enough
 
 
-def batch_sem(series: np.ndarray, block: int) -> np.ndarray:
-    """Standard error of the mean of each row by batch means over blocks of ``block`` steps.
+def averaging_range(n_warm: int, n_steps: int) -> tuple[int, int, int]:
+    """(n_warm, block, n_blocks) of MODEL.md "Averaging" and the batch means.
 
-    MODEL.md "Energy audit": consecutive blocks from the first averaging step, the
-    incomplete last block dropped; NaN with fewer than two blocks.
+    Sixteen blocks, none shorter than the memory of a step (one window plus five
+    relaxation lengths, the warm-up): blocks that grow with the profile keep the
+    estimate honest where Crr_n is correlated beyond one block (MODEL.md).
     """
-    n_blocks = series.shape[-1] // block
-    if n_blocks < 2:
-        return np.full(series.shape[:-1], np.nan)
-    means = series[..., :n_blocks * block].reshape(*series.shape[:-1], n_blocks, block)
-    means = means.mean(axis=-1)
-    return means.std(axis=-1, ddof=1) / math.sqrt(n_blocks)
+    block = max(n_warm, (n_steps - n_warm) // SEM_BLOCKS, 1)
+    return n_warm, block, (n_steps - n_warm) // block
+
+
+def averages_of(averages, n_mu, n_avg, block, n_blocks) -> tuple:
+    """Mean, population std and batch-means standard error of Crr_n per mu, the locked
+    element-steps per mu and the means of the CELL_SUMS and of S_n / W ("slope"), from a
+    row of averaging sums."""
+    per_mu = averages[:(n_mu + 1) * MU_STRIDE].reshape(n_mu + 1, MU_STRIDE)
+    blocks = per_mu[:, :n_blocks]
+    crr = (blocks.sum(axis=1) + per_mu[:, MAX_BLOCKS]) / n_avg
+    dev = per_mu[:, MAX_BLOCKS + 1] / n_avg  # Crr_n - c, c = Crr_{n_warm}
+    with np.errstate(invalid="ignore"):
+        crr_std = np.sqrt(np.maximum(per_mu[:, MAX_BLOCKS + 2] / n_avg - dev * dev, 0.0))
+        crr_sem = ((blocks / block).std(axis=1, ddof=1) / math.sqrt(n_blocks) if n_blocks >= 2
+                   else np.full(n_mu, np.nan))
+    locked = per_mu[:, MAX_BLOCKS + 3].astype(np.int64)
+    mean = dict(zip(CELL_SUMS, averages[(n_mu + 1) * MU_STRIDE:] / n_avg), slope=crr[n_mu])
+    return crr[:n_mu], crr_std[:n_mu], crr_sem[:n_mu], locked[:n_mu], mean
 
 
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
-    """MODEL.md "Averaging": drop n_warm steps, average the rest, flag wedge locks."""
+    """MODEL.md "Averaging": drop n_warm steps, average the rest, flag wedge locks.
+
+    From the averaging sums the time loops form (``steps["averages"]``), or, for the loops
+    that store per-step values only, the same sums formed from those.
+    """
     n0 = setup.n_warm
-    crr_t = steps["crr"][:, n0:]  # (mu, step): the reductions run along contiguous rows
-    locked = steps["locked"][:, n0:].sum(axis=1)
+    averages = steps.get("averages")
+    n_steps = setup.n_steps if averages is not None else steps["crr"].shape[1]
+    _, block, n_blocks = averaging_range(n0, n_steps)
+    if averages is None:
+        averages = series_averages(steps, (n0, block, n_blocks))
+    n_avg = n_steps - n0
+    crr, crr_std, crr_sem, locked, mean = averages_of(averages, setup.mu.size, n_avg, block,
+                                                      n_blocks)
     wedge = locked > 0
-    audited = "damped" in steps  # run(..., audit=False) leaves the audit's sums out
+    crr, crr_std, crr_sem = (np.where(wedge, np.nan, x) for x in (crr, crr_std, crr_sem))
+    audited = steps.get("audited", "damped" in steps)  # audit=False leaves its sums 0
     if audited:
-        dissipated, stored = energy_steps(setup, steps)
-        damping = float(dissipated[n0:].mean()) / (setup.load * setup.dx)
-    # sixteen blocks, none shorter than the memory of a step (one window plus five
-    # relaxation lengths, the warm-up): blocks that grow with the profile keep the
-    # estimate honest where Crr_n is correlated beyond one block (MODEL.md)
-    block = max(n0, crr_t.shape[1] // SEM_BLOCKS)
-    with np.errstate(invalid="ignore"):
-        crr = np.where(wedge, np.nan, crr_t.mean(axis=1))
-        crr_std = np.where(wedge, np.nan, crr_t.std(axis=1))
-        # friction work per step = (Crr_n W - sum F s) dx: Eq. 2 is s F plus the friction
-        friction = crr - float(steps["slope"][n0:].mean()) if audited else None
-        crr_sem = np.where(wedge, np.nan, batch_sem(crr_t, block))
-    if crr_t.shape[1] // block < 2:
+        damper, released, arms = _energy_factors(setup, "arms" in steps)
+        dissipated = damper * mean["damped"] + released * mean["released"]
+        if "arms" in steps:
+            dissipated += arms * float(steps["arms"][n0:].mean())
+        damping = dissipated / (setup.load * setup.dx)
+    # friction work per step = (Crr_n W - sum F s) dx: Eq. 2 is s F plus the friction
+    friction = crr - mean["slope"] if audited else None
+    if n_blocks < 2:
         warnings.warn(
-            f"crr_sem is undefined: the {crr_t.shape[1]} averaging steps hold fewer than "
+            f"crr_sem is undefined: the {n_avg} averaging steps hold fewer than "
             f"two blocks of {block} steps (the warm-up: one window plus five relaxation "
             "lengths). Use a "
-            f"profile at least {(2 * block - crr_t.shape[1]) * setup.dx:.3g} m longer for "
+            f"profile at least {(2 * block - n_avg) * setup.dx:.3g} m longer for "
             "an error bar.", RRMWarning, stacklevel=4)
     if np.nanmax(np.abs(crr), initial=0.0) > PLAUSIBLE_CRR:
         warnings.warn(
@@ -579,15 +606,26 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
     status = np.where(wedge, metadata.STATUS_WEDGE_LOCKED, metadata.STATUS_OK).astype(np.int8)
     return Result(
         mu_loc=setup.mu, crr=crr, crr_std=crr_std, locked_steps=locked.astype(np.int64),
-        status=status, crr_moment=float(steps["moment"][n0:].mean()),
-        contact_fraction=float(steps["contact"][n0:].mean()),
-        delta_mean=float(steps["delta"][n0:].mean()), half_slots=setup.window.half_slots,
-        n_warm=n0, n_avg=int(crr_t.shape[1]), delta0=setup.window.delta0, dx=setup.dx,
+        status=status, crr_moment=float(mean["moment"]),
+        contact_fraction=float(mean["contact"]), delta_mean=float(mean["delta"]),
+        half_slots=setup.window.half_slots, n_warm=n0, n_avg=int(n_avg),
+        delta0=setup.window.delta0, dx=setup.dx,
         crr_dissipation=damping + friction if audited else None, crr_sem=crr_sem,
-        sem_block=block,
-        steps=(None if not keep_steps else dict(steps, dissipated=dissipated,
-                                                  stored_energy=stored) if audited else steps),
+        sem_block=block, steps=_kept_steps(setup, steps) if keep_steps else None,
+        load_mean=float(mean["load"]),
     )
+
+
+def _kept_steps(setup: Setup, steps: dict) -> dict:
+    """The per-step outputs a Result keeps (``keep_steps``), with the energy series."""
+    if "crr" not in steps or steps["crr"].shape[-1] == 0:
+        raise ValueError("keep_steps needs the per-step outputs: run the kernel with "
+                         "series=True.")
+    kept = {k: v for k, v in steps.items() if k not in ("averages", "audited")}
+    if "damped" in kept:
+        dissipated, stored = energy_steps(setup, kept)
+        kept.update(dissipated=dissipated, stored_energy=stored)
+    return kept
 
 
 def _start(setup: Setup) -> float:
@@ -596,8 +634,13 @@ def _start(setup: Setup) -> float:
     return delta0 if math.isfinite(delta0) else 0.0
 
 
-def _kernel_steps(setup: Setup, audit=True) -> dict:
-    """The one-cell kernel's per-step outputs for ``setup`` (the arms' loop always audits)."""
+def _averaging(setup: Setup) -> tuple[int, int, int]:
+    return averaging_range(setup.n_warm, setup.n_steps)
+
+
+def _kernel_steps(setup: Setup, audit=True, series=True) -> dict:
+    """The one-cell kernel's outputs for ``setup``: its averaging sums, with ``series``
+    its per-step values (the arms' loop always audits and keeps them)."""
     w = setup.window
     arms = setup.arms
     if arms is not None:
@@ -605,9 +648,10 @@ def _kernel_steps(setup: Setup, audit=True) -> dict:
                                setup.rolling, arms.c_w, setup.area, setup.load, _start(setup),
                                setup.n_steps, arms.alpha, arms.gamma, arms.k_eff, arms.phi1,
                                arms.kphi2, arms.half_inv_k)
-    return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
-                      setup.beta, setup.area, setup.load, _start(setup), setup.n_steps,
-                      audit=audit)
+    return dict(run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx,
+                           setup.rolling, setup.beta, setup.area, setup.load, _start(setup),
+                           setup.n_steps, audit=audit, averaging=_averaging(setup),
+                           series=series), audited=audit)
 
 
 def run(setup: Setup, keep_steps=False, engine="kernel", audit=True) -> Result:
@@ -619,7 +663,7 @@ def run(setup: Setup, keep_steps=False, engine="kernel", audit=True) -> Result:
     """
     w = setup.window
     if engine == "kernel":
-        steps = _kernel_steps(setup, audit)
+        steps = _kernel_steps(setup, audit, series=keep_steps)
     elif engine == "numpy":
         from .reference import roll_reference
 
@@ -712,13 +756,15 @@ def _batch_bytes(setup: Setup) -> int:
     return BATCH * setup.n_steps * 8 * (8 + 2 * setup.mu.size)
 
 
-def batch_steps(setups, audit=True) -> list:
-    """Per-step outputs of compatible setups (one batch of :func:`batch_groups`).
+def batch_steps(setups, audit=True, series=True) -> list:
+    """Outputs of compatible setups (one batch of :func:`batch_groups`).
 
-    Runs the batched kernel when it pays (at least ``MIN_BATCH`` cells, outputs within
-    ``BATCH_BYTES``), otherwise the one-cell kernel cell by cell: either way each dict is
-    the one :func:`run` reduces for that setup, bit for bit. Pass each to
-    :func:`reduce_steps`. ``audit=False``: without the energy audit (see :func:`run`).
+    Runs the batched kernel when it pays (at least ``MIN_BATCH`` cells, and with
+    ``series`` per-step outputs within ``BATCH_BYTES``), otherwise the one-cell kernel
+    cell by cell: either way each dict is the one :func:`run` reduces for that setup, bit
+    for bit. Pass each to :func:`reduce_steps`. ``audit=False``: without the energy audit
+    (see :func:`run`); ``series=False``: the averaging sums only, no per-step values
+    (much faster in a sweep, which keeps none; then ``reduce_steps(..., keep_steps=False)``).
     """
     setups = list(setups)
     if not 1 <= len(setups) <= BATCH:
@@ -733,15 +779,15 @@ def batch_steps(setups, audit=True) -> list:
                 "window, tread, kinematics and mu_loc list (group them with batch_groups).")
     # Cells with Maxwell arms run one by one (the batched loop has no arms yet); they
     # never share a batch with Kelvin-Voigt cells (_batch_key).
-    if (len(setups) < MIN_BATCH or _batch_bytes(setups[0]) > BATCH_BYTES
+    if (len(setups) < MIN_BATCH or (series and _batch_bytes(setups[0]) > BATCH_BYTES)
             or setups[0].arms is not None):
-        return [_kernel_steps(s, audit) for s in setups]
+        return [_kernel_steps(s, audit, series) for s in setups]
     s0 = setups[0]
     w = s0.window
-    return run_batch_kernel(s0.z, w.h, w.h_slope, s0.void, s0.mu, s0.dx, s0.rolling,
-                            [s.beta for s in setups], [s.area for s in setups],
-                            [s.load for s in setups], [_start(s) for s in setups],
-                            s0.n_steps, audit=audit)
+    return [dict(st, audited=audit) for st in run_batch_kernel(
+        s0.z, w.h, w.h_slope, s0.void, s0.mu, s0.dx, s0.rolling, [s.beta for s in setups],
+        [s.area for s in setups], [s.load for s in setups], [_start(s) for s in setups],
+        s0.n_steps, audit=audit, averaging=[_averaging(s) for s in setups], series=series)]
 
 
 def reduce_steps(setup: Setup, steps: dict, keep_steps=False) -> Result:
@@ -760,7 +806,8 @@ def run_batch(setups, keep_steps=False, width=BATCH, audit=True) -> list:
     setups = list(setups)
     results = [None] * len(setups)
     for group in batch_groups(setups, width):
-        for i, steps in zip(group, batch_steps([setups[i] for i in group], audit)):
+        for i, steps in zip(group, batch_steps([setups[i] for i in group], audit,
+                                               series=keep_steps)):
             results[i] = _reduce(setups[i], steps, keep_steps)
     return results
 

@@ -15,9 +15,10 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from rrm_fast import RRMError
-from rrm_fast.kernel import AUDIT_KEYS, BATCH, CHUNK, run_batch_kernel, run_kernel
-from rrm_fast.model import (MIN_BATCH, batch_groups, batch_steps, compute, prepare,
-                            reduce_steps, run, run_batch)
+from rrm_fast.kernel import (AUDIT_KEYS, BATCH, CELL_SUMS, CHUNK, MU_STRIDE,
+                             run_batch_kernel, run_kernel, series_averages)
+from rrm_fast.model import (MIN_BATCH, averaging_range, batch_groups, batch_steps, compute,
+                            prepare, reduce_steps, run, run_batch)
 
 from test_kernel import random_profile
 from test_worked_example import CASES
@@ -28,7 +29,7 @@ OUTPUTS = ("crr", "delta", "load", "moment", "contact", "locked", "damped", "rel
 
 def assert_same_steps(got, want, label=""):
     assert set(got) >= set(OUTPUTS)
-    for key in OUTPUTS:
+    for key in OUTPUTS + (("averages",) if "averages" in want else ()):  # the sums the loop formed
         assert got[key].dtype == want[key].dtype, (label, key)
         assert got[key].shape == want[key].shape, (label, key)
         assert np.array_equal(got[key], want[key], equal_nan=True), (
@@ -47,24 +48,36 @@ def assert_same_result(got, want, label=""):
             assert np.array_equal(got.steps[key], want.steps[key], equal_nan=True), (label, key)
 
 
-def run_kernel_of(setup, audit=True):
+def run_kernel_of(setup, audit=True, series=True):
     w = setup.window
     start = w.delta0 if math.isfinite(w.delta0) else 0.0
     return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
-                      setup.beta, setup.area, setup.load, start, setup.n_steps, audit=audit)
+                      setup.beta, setup.area, setup.load, start, setup.n_steps, audit=audit,
+                      averaging=averaging_range(setup.n_warm, setup.n_steps), series=series)
 
 
 def one_cell(setup):
     return run_kernel_of(setup)
 
 
-def batched(setups, chunk=CHUNK):
+def batched(setups, chunk=CHUNK, series=True):
     s0 = setups[0]
     w = s0.window
     start = [s.window.delta0 if math.isfinite(s.window.delta0) else 0.0 for s in setups]
     return run_batch_kernel(s0.z, w.h, w.h_slope, s0.void, s0.mu, s0.dx, s0.rolling,
                             [s.beta for s in setups], [s.area for s in setups],
-                            [s.load for s in setups], start, s0.n_steps, chunk=chunk)
+                            [s.load for s in setups], start, s0.n_steps, chunk=chunk,
+                            averaging=[averaging_range(s.n_warm, s.n_steps) for s in setups],
+                            series=series)
+
+
+def audit_free(averages, n_mu):
+    """An averaging row with the energy audit's sums zeroed (what audit=False leaves)."""
+    out = averages.copy()
+    out[n_mu * MU_STRIDE:(n_mu + 1) * MU_STRIDE] = 0.0  # S_n / W
+    for name in ("damped", "released"):
+        out[(n_mu + 1) * MU_STRIDE + CELL_SUMS.index(name)] = 0.0
+    return out
 
 
 # --- random batches ----------------------------------------------------------------------
@@ -124,8 +137,18 @@ def test_batched_kernel_gives_the_one_cell_bits(seed, kinematics, geometry, groo
     setups = random_batch(seed, kinematics, geometry, grooves, given_length, n_cells, n_mu)
     assume(setups is not None)
     assert len(batch_groups(setups)) == 1
+    sums_only = batched(setups, series=False)
     for c, (got, setup) in enumerate(zip(batched(setups), setups)):
         assert_same_steps(got, one_cell(setup), f"cell {c}")
+        # the sums formed in the loop are the sums of its stored series, in the same order,
+        # and they do not depend on whether the series are stored
+        averaging = averaging_range(setup.n_warm, setup.n_steps)
+        assert np.array_equal(series_averages(got, averaging), got["averages"],
+                              equal_nan=True), c
+        assert set(sums_only[c]) == {"averages"}
+        assert np.array_equal(sums_only[c]["averages"], got["averages"], equal_nan=True), c
+        assert np.array_equal(run_kernel_of(setup, series=False)["averages"], got["averages"],
+                              equal_nan=True), c
 
 
 @pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
@@ -267,8 +290,10 @@ def test_without_the_audit_every_other_output_keeps_its_bits(seed, kinematics, g
     for c, (got, setup) in enumerate(zip(plain, setups)):
         audited = one_cell(setup)
         alone = run_kernel_of(setup, audit=False)
-        assert set(got) == set(alone) == set(audited) - set(AUDIT_KEYS), f"cell {c}"
-        for key in got:
+        assert set(got) - {"audited"} == set(alone) == set(audited) - set(AUDIT_KEYS), c
+        assert not got["audited"]
+        audited["averages"] = audit_free(audited["averages"], setup.mu.size)
+        for key in alone:
             assert np.array_equal(got[key], audited[key], equal_nan=True), (c, key)
             assert np.array_equal(alone[key], audited[key], equal_nan=True), (c, key)
     r = run_batch(setups, audit=False)[0]

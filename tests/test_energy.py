@@ -9,7 +9,8 @@ from hypothesis import strategies as st
 
 import rrm_fast
 from rrm_fast.errors import RRMError
-from rrm_fast.model import batch_sem, compute, energy_steps, prepare, run
+from rrm_fast.kernel import series_averages
+from rrm_fast.model import averages_of, compute, energy_steps, prepare, run
 
 from helpers import warns
 from model_cases import DX
@@ -134,11 +135,21 @@ def test_timeseries_carry_the_energies(ws, sine):
     assert float(ds.crr_dissipation[0]) == pytest.approx(mean + friction, rel=1e-12)
 
 
-def test_batch_sem_by_hand():
-    x = np.array([[1.0, 3.0, 2.0, 2.0, 5.0, 7.0, 100.0]])
-    # blocks of 2: means 2, 2, 6 (the seventh step dropped)
-    assert batch_sem(x, 2)[0] == pytest.approx(np.std([2, 2, 6], ddof=1) / math.sqrt(3))
-    assert np.isnan(batch_sem(x, 4)[0])
+def test_averages_and_batch_sem_by_hand():
+    x = np.array([[0.0, 1.0, 3.0, 2.0, 2.0, 5.0, 7.0, 100.0]])  # one warm-up step
+    locked = np.zeros(x.shape, dtype=np.int64)
+    locked[0, 0] = 4  # in the warm-up: not counted
+    locked[0, 6] = 2
+    steps = {"crr": x, "locked": locked, "delta": np.arange(8.0)}
+    # blocks of 2 from step 1: means 2, 2, 6 (the last step dropped)
+    crr, std, sem, n_locked, mean = averages_of(series_averages(steps, (1, 2, 3)), 1, 7, 2, 3)
+    assert crr[0] == pytest.approx(120 / 7, rel=1e-15)
+    assert std[0] == pytest.approx(np.std(x[0, 1:]), rel=1e-14)
+    assert sem[0] == pytest.approx(np.std([2, 2, 6], ddof=1) / math.sqrt(3), rel=1e-15)
+    assert n_locked[0] == 2 and mean["delta"] == 4.0 and mean["load"] == 0.0
+    # one block of 4: no error bar; the mean is still over all seven steps
+    crr, _, sem, _, _ = averages_of(series_averages(steps, (1, 4, 1)), 1, 7, 4, 1)
+    assert np.isnan(sem[0]) and crr[0] == pytest.approx(120 / 7, rel=1e-15)
 
 
 def test_too_short_for_an_error_bar_warns(ws, sine):

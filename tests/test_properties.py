@@ -143,10 +143,14 @@ def test_averaging_drops_exactly_n_warm_steps(ws, sine):
     # one window plus five relaxation times: ceil(5 C V / (K dx))
     assert r.n_warm == 2 * r.half_slots + 1 + math.ceil(5 * ws["C"] * ws["speed"] / (ws["K"] * DX))
     tail = r.steps["crr"][:, r.n_warm:]
-    np.testing.assert_array_equal(r.crr, tail.mean(axis=1))
-    np.testing.assert_array_equal(r.crr_std, tail.std(axis=1))
-    assert r.delta_mean == r.steps["delta"][r.n_warm:].mean()
+    # the loop's running sums against numpy's pairwise ones: rounding apart, the same
+    np.testing.assert_allclose(r.crr, tail.mean(axis=1), rtol=1e-14)
+    np.testing.assert_allclose(r.crr_std, tail.std(axis=1), rtol=1e-12)
+    assert r.delta_mean == pytest.approx(r.steps["delta"][r.n_warm:].mean(), rel=1e-14)
     assert r.n_avg == tail.shape[1]
+    # one step more or less in the range would move the means by far more than that
+    for n0 in (r.n_warm - 1, r.n_warm + 1):
+        assert abs(r.crr[1] - r.steps["crr"][1, n0:].mean()) > 1e-12 * abs(r.crr[1])
 
 
 def test_exact_integer_warmup_does_not_round_up(ws):

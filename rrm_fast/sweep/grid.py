@@ -807,7 +807,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
             out["crr_row"][i], out["load_row"][i] = r.crr_row, r.load_row
         else:  # the line's one row: all of Crr and the mean load (as the areal kernel)
             out["crr_row"][i, 0] = r.crr
-            out["load_row"][i, 0] = float(np.mean(steps["load"][setup.n_warm:]))
+            out["load_row"][i, 0] = r.load_mean
 
     windows = {}  # cells of a task often share step 1
     setups = {}
@@ -837,7 +837,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
         cells_ = [ready[k] for k in group]
         try:
             steps = ([areal_steps(setups[cells_[0]])] if areal
-                     else batch_steps([setups[i] for i in cells_], audit=audit))
+                     else batch_steps([setups[i] for i in cells_], audit=audit, series=False))
         except Exception as exc:
             for i in cells_:
                 failed(i, exc)
