@@ -7,10 +7,12 @@ default the first release, 8cf0aa0) and run from there with ``PYTHONPATH``; both
 the same installed dependencies.
 
 Figures: the default config (``configs/grid.yaml``) end to end on its default local
-cluster; the 24,000-value grid of the throughput issue (4 surrogate profiles of 1 m at
-0.05 mm, 10 K x 60 C x 10 mu_loc) on 1 and 2 workers, and on 2 workers with
-``model.audit: false`` in the current tree (the outputs the previous release computes:
-no energy audit), against the previous release's 2-worker run; and kernel element-steps
+scheduler; the 24,000-value grid of the throughput issue (4 surrogate profiles of 1 m at
+0.05 mm, 10 K x 60 C x 10 mu_loc) on 1 and 2 workers (each tree's default: the previous
+release starts a local dask cluster, the current one runs the grid in threads), and on
+2 workers in the current tree with ``model.audit: false`` (the outputs the previous release
+computes: no energy audit) and on a local dask cluster (``in_process_seconds: 0``),
+against the previous release's 2-worker run; and kernel element-steps
 per second with one and with ten mu_loc on the WS preset (0.2 m). Results go to
 ``benchmarks/release.md`` with ``--write``, else they are printed only.
 """
@@ -135,8 +137,15 @@ def main(argv=None) -> int:
             path.write_text(configs[tree_name, 2].read_text().replace(
                 "geometry: deformed}", "geometry: deformed, audit: false}"))
             configs[tree_name, "no_audit"] = path
+            # the current tree runs this grid in threads (in_process_seconds 60): the
+            # same grid on a local dask cluster, as the previous release ran it
+            path = scratch / "large_current_2_cluster.yaml"
+            path.write_text(configs[tree_name, 2].read_text().replace(
+                "workers: 2}", "workers: 2, in_process_seconds: 0}"))
+            configs[tree_name, "cluster"] = path
     results = {name: {"default": [], "large_1": [], "large_2": []} for name in trees}
     results["current"]["large_2_no_audit"] = []
+    results["current"]["large_2_cluster"] = []
     rates = {name: [] for name in trees}
     try:
         for name, tree in trees.items():  # compile and cache each tree's kernels, untimed
@@ -150,6 +159,8 @@ def main(argv=None) -> int:
                 if (name, "no_audit") in configs:
                     results[name]["large_2_no_audit"].append(
                         sweep_seconds(tree, configs[name, "no_audit"]))
+                    results[name]["large_2_cluster"].append(
+                        sweep_seconds(tree, configs[name, "cluster"]))
                 rates[name].append(kernel_rates(tree))
                 print(name, {k: round(v[-1], 2) for k, v in results[name].items()},
                       flush=True)
@@ -178,6 +189,9 @@ def main(argv=None) -> int:
         f"| 24,000-value grid, 2 workers, current with model.audit: false [s] | "
         f"{p['large_2']:.1f} | {c['large_2_no_audit']:.1f} | "
         f"{c['large_2_no_audit'] / p['large_2']:.2f} |",
+        f"| 24,000-value grid, 2 workers, current on a local dask cluster "
+        f"(in_process_seconds: 0) [s] | {p['large_2']:.1f} | {c['large_2_cluster']:.1f} | "
+        f"{c['large_2_cluster'] / p['large_2']:.2f} |",
         f"| 2 workers / 1 worker speed-up | {p['large_1'] / p['large_2']:.2f} | "
         f"{c['large_1'] / c['large_2']:.2f} | |",
         f"| one-cell kernel, one mu [element-steps/s] | {eps['previous']['one_mu']:.3g} | "

@@ -674,8 +674,10 @@ class Execution(_Strict):
     task_seconds: float = Field(default=1.0, gt=0, allow_inf_nan=False)
     max_cells: int = Field(default=DEFAULT_MAX_CELLS, ge=1)
     # a local run whose estimated compute is below this [s] runs in threads of this process
-    # (the kernels release the GIL): no cluster to start; 0 always starts the cluster
-    in_process_seconds: float = Field(default=10.0, ge=0, allow_inf_nan=False)
+    # (the kernels release the GIL): no cluster to start; 0 always starts the cluster.
+    # 60: starting and warming a local cluster costs 1.5-2 s (NOTES.md), a few % of a
+    # minute's run, while threads stop a Ctrl-C within one task (task_seconds)
+    in_process_seconds: float = Field(default=60.0, ge=0, allow_inf_nan=False)
     # slurm | pbs | sge | lsf (rrm_fast.sweep.hpc): the dask-jobqueue cluster's keyword
     # arguments, and how long to wait for the first worker (the jobs may queue) [s]
     jobqueue: dict[str, Any] = Field(default_factory=dict)

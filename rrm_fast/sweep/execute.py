@@ -122,11 +122,12 @@ class Plan:
         """Whether ``tasks`` run in this process (no cluster is started for them).
 
         ``synchronous`` always; ``local`` when their estimated compute on the threads
-        it would use is below ``execution.in_process_seconds``.
+        it would use is below ``execution.in_process_seconds`` and no dashboard is asked
+        for (it is the cluster's).
         """
         if self.scheduler == "synchronous":
             return True
-        return (self.scheduler == "local"
+        return (self.scheduler == "local" and not self.config.execution.dashboard
                 and self.in_process_estimate(tasks) < self.config.execution.in_process_seconds)
 
     def in_process_estimate(self, tasks) -> float:

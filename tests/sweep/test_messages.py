@@ -132,9 +132,13 @@ def test_dry_run_estimate_says_what_it_covers(small_config, tmp_path, write_conf
     local = dict(a, execution={"scheduler": "local", "in_process_seconds": 0})
     code, out, _ = cli(capsys, write_config, local, "--dry-run", "--workers", "2")
     assert_in(out, "plus a few seconds of cluster start-up")
-    small = dict(a, execution={"scheduler": "local", "in_process_seconds": 60})
+    small = dict(a, execution={"scheduler": "local"})  # the default threshold
     code, out, _ = cli(capsys, write_config, small, "--dry-run")
     assert "cluster start-up" not in out and "no cluster to start" in out
+    # the dashboard is the cluster's: asking for it starts one, however small the grid
+    shown = dict(a, execution={"scheduler": "local", "dashboard": True})
+    code, out, _ = cli(capsys, write_config, shown, "--dry-run")
+    assert_in(out, "plus a few seconds of cluster start-up")
 
 
 def test_summary_kernel_time_excludes_compilation(small_config, tmp_path):
