@@ -26,7 +26,7 @@ import numpy as np
 
 import rrm_fast
 from rrm_fast.kernel import BATCH, run_kernel
-from rrm_fast.model import batch_steps, prepare, run, run_batch
+from rrm_fast.model import averaging_range, batch_steps, prepare, run, run_batch
 
 from .floor import floor_fast, floor_strict
 
@@ -120,25 +120,27 @@ def batch_cells(name, length, mu):
 
 
 def one_cell_steps(setup):
-    """The one-cell kernel alone on ``setup`` (what run() reduces)."""
+    """The one-cell kernel alone on ``setup`` (what run() reduces: its averaging sums)."""
     w = setup.window
     start = w.delta0 if np.isfinite(w.delta0) else 0.0
     return run_kernel(setup.z, w.h, w.h_slope, setup.void, setup.mu, setup.dx, setup.rolling,
-                      setup.beta, setup.area, setup.load, start, setup.n_steps)
+                      setup.beta, setup.area, setup.load, start, setup.n_steps,
+                      averaging=averaging_range(setup.n_warm, setup.n_steps), series=False)
 
 
 def batch_case(name, length, mu, repeats):
     """The batched kernel against the one-cell kernel (and the floor) on BATCH cells.
 
-    ``batch`` and ``one_cell`` time the kernels with their drivers (per-step outputs);
-    ``run_batch`` and ``run`` add the reduction of every cell, as a sweep needs it.
+    ``batch`` and ``one_cell`` time the kernels with their drivers, forming the averaging
+    sums without per-step outputs (as run() and a sweep run them); ``run_batch`` and
+    ``run`` add the reduction of every cell to its Result.
     """
     setups = batch_cells(name, length, mu)
     s0 = setups[0]
     n_slots, n_steps = s0.window.n_slots, s0.n_steps
     work = len(setups) * n_steps * n_slots
-    t_batch, _ = timed(lambda: batch_steps(setups), repeats)
-    t_plain, _ = timed(lambda: batch_steps(setups, audit=False), repeats)
+    t_batch, _ = timed(lambda: batch_steps(setups, series=False), repeats)
+    t_plain, _ = timed(lambda: batch_steps(setups, audit=False, series=False), repeats)
     t_one, _ = timed(lambda: [one_cell_steps(s) for s in setups], repeats)
     t_run_batch, _ = timed(lambda: run_batch(setups), repeats)
     t_run, _ = timed(lambda: [run(s) for s in setups], repeats)
