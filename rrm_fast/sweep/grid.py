@@ -796,7 +796,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
         err = CellError.of(exc)
         errors[i], kinds[i] = str(err), err.kind
 
-    def record(i, r, steps, setup):  # a cell's reduced Result into the task's arrays
+    def record(i, r):  # a cell's reduced Result into the task's arrays
         for k in MU_FLOATS + ("locked_steps", "status"):
             value = getattr(r, k)
             if value is not None:  # (crr_dissipation without the audit: left NaN)
@@ -852,7 +852,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
             except Exception as exc:
                 failed(i, exc)
                 continue
-            record(i, r, st, setups[i])
+            record(i, r)
     out["error"] = np.array(errors, dtype=str)
     out["error_type"] = np.array(kinds, dtype=str)
     out["warning"] = np.array(warns, dtype=str)
@@ -885,17 +885,18 @@ def _heat_cell(z, dx, params, heat, windows, i, out, record, failed, warns):
         return setup
 
     def run_at(setup):
-        steps = batch_steps([setup])[0]  # one cell: the one-cell kernel, run()'s bits
+        # one cell: the one-cell kernel, run()'s bits (the averaging sums, no series)
+        steps = batch_steps([setup], series=False)[0]
         with _WARNINGS, warnings.catch_warnings(record=True) as seen:
             warnings.simplefilter("always")
-            r = reduce_steps(setup, steps, keep_steps=True)
+            r = reduce_steps(setup, steps)
         caught.extend(seen)
         return r
 
     try:
         balance = heat_balance(prepare_at, heat, params["temperature"], run_at)
-        setup, r = balance.payload
-        record(i, r, r.steps, setup)
+        _, r = balance.payload
+        record(i, r)
     except Exception as exc:
         failed(i, exc)
         return
