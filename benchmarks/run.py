@@ -28,7 +28,7 @@ import rrm_fast
 from rrm_fast.kernel import BATCH, run_kernel
 from rrm_fast.model import averaging_range, batch_steps, prepare, run, run_batch
 
-from .floor import floor_fast, floor_strict
+from .floor import fma_seconds, floor_fast, floor_strict
 
 HERE = Path(__file__).resolve().parent
 SCRATCH = Path(tempfile.gettempdir()) / "rrm_fast-benchmarks-quick"
@@ -244,6 +244,15 @@ def markdown(res) -> str:
         cost = res["batch_mu_cost"]
         lines += ["", "In the batch ten mu values cost " + ", ".join(
             f"{v:.2f}x one ({c})" for c, v in cost.items()) + "."]
+        if "batch_mu_bound" in res:
+            peak = res["fma_peak_s"]
+            lines += ["", f"The machine's FMA peak (twelve independent chains, no memory): "
+                          f"{peak['8'] * 1e9:.3f} ns per 8-lane FMA, {peak['4'] * 1e9:.3f} ns "
+                          "per 4-lane one. At that peak, nine more mu (one FMA per padded "
+                          "slot and step each) on top of the measured one-mu step bound ten "
+                          "mu in the batch to at least " + ", ".join(
+                              f"{v:.2f}x one ({c})" for c, v in res["batch_mu_bound"].items())
+                          + "."]
     if res.get("arms"):
         lines += ["", "Maxwell arms (MODEL.md \"Generalised tread rubber\"): element-steps/s "
                       "against the arm count, one mu, run() of one cell and run_batch() of "
@@ -311,6 +320,15 @@ def main(argv=None):
         / next(k["batch_s"] for k in long if k["case"] == case and k["n_mu"] == 1)
         for case in CASES
     }
+    # the best ten mu can do in the batch: nine more 8-lane FMAs per padded slot and step
+    # at the machine's peak, on top of the one-mu step as measured
+    res["fma_peak_s"] = {str(lanes): fma_seconds(lanes) for lanes in (8, 4)}
+    res["batch_mu_bound"] = {}
+    for case in CASES:
+        one = next(k for k in long if k["case"] == case and k["n_mu"] == 1)
+        step = one["batch_s"] / one["steps"]
+        rows = -(-one["slots"] // 8) * 8
+        res["batch_mu_bound"][case] = 1.0 + 9 * rows * res["fma_peak_s"]["8"] / step
     res["arms"] = []
     for n_arms in (0, 1, 3, 8):
         k = arms_case("ws_cone", 0.2 if args.quick else args.length / 4, n_arms, args.repeats)
