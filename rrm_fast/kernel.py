@@ -6,7 +6,9 @@ fast-math flags. Section 2 holds the compiled pieces, each testable alone: the E
 factor table, the exact load-balance solve of one step (Eq. 3), the one-cell time loop
 (``_roll``: the window's slots in the vector lanes) and the batched time loop
 (``_roll_batch``: B cells of one profile in the lanes, their K, C, speed and load free).
-Section 3 is the thin Python drivers that allocate the output arrays. Inputs are
+Both loops reduce as they step, into the averaging sums of MODEL.md "Averaging", and
+write per-step outputs only when asked. Section 3 is the thin Python drivers that
+allocate the output arrays. Inputs are
 validated by :mod:`rrm_fast.model` before anything here runs; the kernels trust them.
 
 Kinematics, geometry and grooves are run-time arguments of one compiled time loop:

@@ -28,8 +28,8 @@ from .rubber import RUBBERS, Arrhenius, Rubber, WLF, check_prony, shift_factor
 KINEMATICS = PARAMETERS["kinematics"].choices
 GEOMETRIES = PARAMETERS["geometry"].choices
 MIN_HALF_SLOTS_WARN = 20
-# Longest profile one call takes [samples]: the per-step outputs cost about 100 bytes a
-# sample (1 GB at the limit); 500 m at dx = 0.05 mm.
+# Longest profile one call takes [samples]: with timeseries the per-step outputs cost about
+# 100 bytes a sample (1 GB at the limit); 500 m at dx = 0.05 mm.
 MAX_PROFILE_SAMPLES = 10_000_000
 
 
@@ -791,7 +791,8 @@ def batch_steps(setups, audit=True, series=True) -> list:
 
 
 def reduce_steps(setup: Setup, steps: dict, keep_steps=False) -> Result:
-    """MODEL.md "Averaging" of one cell's per-step outputs: the :class:`Result` of run()."""
+    """MODEL.md "Averaging" of one cell's kernel outputs (:func:`batch_steps`): the
+    :class:`Result` of run(); ``keep_steps`` needs the per-step series."""
     return _reduce(setup, steps, keep_steps)
 
 
