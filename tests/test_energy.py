@@ -9,8 +9,9 @@ from hypothesis import strategies as st
 
 import rrm_fast
 from rrm_fast.errors import RRMError
-from rrm_fast.kernel import series_averages
-from rrm_fast.model import averages_of, compute, energy_steps, prepare, run
+from rrm_fast.kernel import MAX_BLOCKS, series_averages
+from rrm_fast.model import (averages_of, averaging_range, compute, energy_steps, prepare,
+                            run)
 
 from helpers import warns
 from model_cases import DX
@@ -150,6 +151,18 @@ def test_averages_and_batch_sem_by_hand():
     # one block of 4: no error bar; the mean is still over all seven steps
     crr, _, sem, _, _ = averages_of(series_averages(steps, (1, 4, 1)), 1, 7, 4, 1)
     assert np.isnan(sem[0]) and crr[0] == pytest.approx(120 / 7, rel=1e-15)
+
+
+def test_averaging_range_fits_the_kernels_fixed_row():
+    """Every range the model can ask for fits the MAX_BLOCKS block sums of a row."""
+    for n_warm in (1, 2, 7, 100, 3000):
+        for n_avg in (1, 15, 16, 17, 31, 32, 47, 255, 256, 257, 4095, 10**6 + 7):
+            n0, block, n_blocks = averaging_range(n_warm, n_warm + n_avg)
+            assert n0 == n_warm and block >= max(n_warm, 1)
+            assert 0 <= n_blocks <= MAX_BLOCKS and n_blocks * block <= n_avg
+            assert n_blocks == n_avg // block  # complete blocks only
+            if n_avg >= 16 * n_warm and n_avg >= 16:
+                assert block == n_avg // 16 and 16 <= n_blocks <= MAX_BLOCKS
 
 
 def test_too_short_for_an_error_bar_warns(ws, sine):
