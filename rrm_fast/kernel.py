@@ -1380,26 +1380,28 @@ def _batch_tangential(force, phi, o, part, out):
 
 
 @njit(nogil=True, inline="always")
-def _average_lanes(red, q, x, n_locked, n_v, n0_v):
-    """:func:`_average_mu` in every lane: lanes with n < n_warm keep their sums."""
-    b = BATCH
-    o = 5 * q * b
-    shift = _where_eq(n_v, n0_v, x, _loadb(red, o + b))
-    dev = x - shift
+def _add_lanes(red, k, n_v, n0_v, x):
+    """Vector k of ``red`` plus x in the lanes whose averaging has begun (n >= n_warm)."""
+    o = k * BATCH
     _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
-    _store(red, o + b, shift)
-    _store(red, o + 2 * b, _where_lt(n_v, n0_v, _loadb(red, o + 2 * b),
-                                     _loadb(red, o + 2 * b) + dev))
-    _store(red, o + 3 * b, _where_lt(n_v, n0_v, _loadb(red, o + 3 * b),
-                                     _loadb(red, o + 3 * b) + dev * dev))
-    _store(red, o + 4 * b, _where_lt(n_v, n0_v, _loadb(red, o + 4 * b),
-                                     _loadb(red, o + 4 * b) + n_locked))
 
 
 @njit(nogil=True, inline="always")
-def _add_lanes(red, k, n_v, n0_v, x):
-    o = k * BATCH
-    _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
+def _average_lanes(red, q, x, n_locked, n_v, n0_v):
+    """:func:`_average_mu` in every lane: lanes with n < n_warm keep their sums.
+
+    Vectors 5 q .. 5 q + 4 of ``red``: the row's four sums of mu q in its order (running
+    block, sum of Crr_n - c, of its square, locked), then the shift c.
+    """
+    b = BATCH
+    o = 5 * q * b
+    shift = _where_eq(n_v, n0_v, x, _loadb(red, o + 4 * b))
+    dev = x - shift
+    _add_lanes(red, 5 * q, n_v, n0_v, x)
+    _add_lanes(red, 5 * q + 1, n_v, n0_v, dev)
+    _add_lanes(red, 5 * q + 2, n_v, n0_v, dev * dev)
+    _add_lanes(red, 5 * q + 3, n_v, n0_v, n_locked)
+    _store(red, o + 4 * b, shift)
 
 
 @njit(nogil=True, inline="always")
@@ -1451,10 +1453,10 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     target = load_v / area_v
     d = _loadb(delta_start, 0)
     d_prev = d
-    # the averaging sums as vectors over the cells: per mu (running block, c, the two
-    # deviation sums, locked), then CELL_SUMS; closed blocks per [mu, block, cell]
+    # the averaging sums as vectors over the cells: per mu (running block, the two
+    # deviation sums, locked, c), then CELL_SUMS; closed blocks per [mu, block, cell]
     red = _aligned_zeros((5 * (n_mu + 1) + len(CELL_SUMS)) * b)
-    blocks = np.zeros(((n_mu + 1) * MAX_BLOCKS + 1) * b)
+    blocks = np.zeros((n_mu + 1) * MAX_BLOCKS * b)
     n0_v = _loadb(n_warm, 0)
     zero_v = _splatb(0.0)
     nan_v = _splatb(math.nan)
@@ -1538,7 +1540,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
             for k in range(MAX_BLOCKS):
                 row[o + k] = blocks[(q * MAX_BLOCKS + k) * b + c]
             for k in range(4):  # running block (the tail), the deviation sums, locked
-                row[o + MAX_BLOCKS + k] = red[(5 * q + (k if k == 0 else k + 1)) * b + c]
+                row[o + MAX_BLOCKS + k] = red[(5 * q + k) * b + c]
         for k in range(len(CELL_SUMS)):
             row[(n_mu + 1) * MU_STRIDE + k] = red[(5 * (n_mu + 1) + k) * b + c]
 
