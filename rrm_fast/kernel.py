@@ -622,7 +622,9 @@ def _window_tangential(force, phi, first, sums):
 # sum (Crr_n - c)^2 with c = Crr_{n_warm}, and the locked element-steps; the same for
 # S_n / W (the audit's friction-free Crr_n, as row q = n_mu: summed exactly as Crr_n, so
 # that at mu = 0, where the two series are the same numbers, their means are too); then
-# the CELL_SUMS. Every sum runs over n = n_warm..N_s-1 in step order from +0.0, in the same
+# the CELL_SUMS; then delta at the step before averaging begins and at the last step of
+# each closed block (for crr_sem, MODEL.md). Every sum runs over n = n_warm..N_s-1 in step
+# order from +0.0, in the same
 # operations in every loop (and in _series_averages, for the loops that store per-step
 # values only), so a cell's sums have the same bits alone, in a batch and from its
 # stored series. The per-step outputs are written only when asked for.
@@ -630,11 +632,17 @@ def _window_tangential(force, phi, first, sums):
 MAX_BLOCKS = 31  # blocks of >= (N_s - n_warm) // 16 steps: at most 31 complete ones
 MU_STRIDE = MAX_BLOCKS + 4
 CELL_SUMS = ("delta", "load", "moment", "contact", "damped", "released")
+N_CELL_SUMS = len(CELL_SUMS)
 
 
 def averages_size(n_mu):
     """Length of one cell's row of averaging sums."""
-    return (n_mu + 1) * MU_STRIDE + len(CELL_SUMS)
+    return delta_ends_at(n_mu) + MAX_BLOCKS + 1
+
+
+def delta_ends_at(n_mu):
+    """Where a row's delta at the block ends begin: delta_(n_warm - 1), then block k's."""
+    return (n_mu + 1) * MU_STRIDE + N_CELL_SUMS
 
 
 @njit(nogil=True, inline="always")
@@ -665,15 +673,19 @@ def _average_cell(acc, shift, n_mu, delta, total, moment, contact, damped, relea
 
 
 @njit(nogil=True, inline="always")
-def _end_block(acc, n_mu, n, n_warm, block, n_blocks):
-    """After averaging step n: close block k if n is its last step (k < n_blocks)."""
+def _end_block(acc, n_mu, n, n_warm, block, n_blocks, delta):
+    """After step n >= n_warm - 1 (its delta given): note delta_(n_warm - 1), or close
+    block k if n is its last step (k < n_blocks) and note delta there."""
     done = n - n_warm + 1
-    if done % block == 0 and done // block <= n_blocks:
+    if done == 0:
+        acc[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS] = delta
+    elif done % block == 0 and done // block <= n_blocks:
         k = done // block - 1
         for q in range(n_mu + 1):
             o = q * MU_STRIDE
             acc[o + k] = acc[o + MAX_BLOCKS]
             acc[o + MAX_BLOCKS] = 0.0
+        acc[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS + k + 1] = delta
 
 
 @njit(nogil=True, cache=True)
@@ -687,12 +699,13 @@ def _series_averages(crr, locked, cell, n_warm, block, n_blocks, acc):
     n_mu = crr.shape[0]
     shift = np.zeros(n_mu + 1)
     acc[:] = 0.0
+    _end_block(acc, n_mu, n_warm - 1, n_warm, block, n_blocks, cell[1, n_warm - 1])
     for n in range(n_warm, crr.shape[1]):
         for q in range(n_mu):
             _average_mu(acc, shift, q, crr[q, n], locked[q, n], n, n_warm)
         _average_cell(acc, shift, n_mu, cell[1, n], cell[2, n], cell[3, n], cell[4, n],
                       cell[5, n], cell[6, n], cell[0, n], n, n_warm)
-        _end_block(acc, n_mu, n, n_warm, block, n_blocks)
+        _end_block(acc, n_mu, n, n_warm, block, n_blocks, cell[1, n])
 
 
 @njit(nogil=True, cache=True)
@@ -809,7 +822,8 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
         if n >= n_warm:
             _average_cell(acc, shift, n_mu, d, total, moment / load, contact, damped,
                           released, acc_s / load, n, n_warm)
-            _end_block(acc, n_mu, n, n_warm, block, n_blocks)
+        if n >= n_warm - 1:
+            _end_block(acc, n_mu, n, n_warm, block, n_blocks, d)
         if series and (o == chunk - 1 or n == n_steps - 1):
             start = n - o
             for q in range(n_mu):
@@ -1457,6 +1471,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     # deviation sums, locked, c), then CELL_SUMS; closed blocks per [mu, block, cell]
     red = _aligned_zeros((5 * (n_mu + 1) + len(CELL_SUMS)) * b)
     blocks = np.zeros((n_mu + 1) * MAX_BLOCKS * b)
+    delta_ends = np.zeros((MAX_BLOCKS + 1) * b)  # [end, cell], as in the row (_end_block)
     n0_v = _loadb(n_warm, 0)
     zero_v = _splatb(0.0)
     nan_v = _splatb(math.nan)
@@ -1524,6 +1539,10 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         _average_lanes(red, n_mu, acc_s / load_v, zero_v, n_v, n0_v)  # S_n / W
         _average_lanes_cell(red, 5 * (n_mu + 1), n_v, n0_v, d, total, moment / load_v,
                             contact, damped, released)
+        if _any_eq(_splatb(float(n + 1)), n0_v):  # the step before averaging begins
+            for c in range(b):
+                if n_warm[c] == n + 1:
+                    delta_ends[c] = _lane(d, c)
         if _any_eq(n_v, _loadb(ends, 0)):
             for c in range(b):
                 if ends[c] == n:
@@ -1531,6 +1550,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                         blocks[(q * MAX_BLOCKS + closed[c]) * b + c] = red[5 * q * b + c]
                         red[5 * q * b + c] = 0.0
                     closed[c] += 1
+                    delta_ends[closed[c] * b + c] = _lane(d, c)
                     ends[c] = ends[c] + block[c] if closed[c] < n_blocks[c] else math.inf
     for c in range(b):
         row = acc_out[c]
@@ -1543,6 +1563,8 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                 row[o + MAX_BLOCKS + k] = red[(5 * q + k) * b + c]
         for k in range(len(CELL_SUMS)):
             row[(n_mu + 1) * MU_STRIDE + k] = red[(5 * (n_mu + 1) + k) * b + c]
+        for k in range(MAX_BLOCKS + 1):
+            row[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS + k] = delta_ends[k * b + c]
 
 
 # ---------------------------------------------------------------------------------------

@@ -19,7 +19,7 @@ import numpy as np
 from . import metadata
 from .contact import Window, contact_window
 from .errors import ParameterError, ProfileError, RRMWarning
-from .kernel import (BATCH, CELL_SUMS, MAX_BLOCKS, MU_STRIDE, run_arms_kernel,
+from .kernel import (BATCH, CELL_SUMS, MAX_BLOCKS, MU_STRIDE, delta_ends_at, run_arms_kernel,
                      run_batch_kernel, run_kernel, series_averages)
 from .params import PARAMETERS, REQUIRED, check
 from .reference import _phi1, _phi2, prony_step
@@ -547,21 +547,41 @@ def averaging_range(n_warm: int, n_steps: int) -> tuple[int, int, int]:
     return n_warm, block, (n_steps - n_warm) // block
 
 
-def averages_of(averages, n_mu, n_avg, block, n_blocks) -> tuple:
-    """Mean, population std and batch-means standard error of Crr_n per mu, the locked
-    element-steps per mu and the means of the CELL_SUMS and of S_n / W ("slope"), from a
-    row of averaging sums."""
+def averages_of(averages, n_mu, n_avg, block, n_blocks, dx) -> tuple:
+    """Mean, population std and standard error (MODEL.md "Energy audit and error bars") of
+    Crr_n per mu, the locked element-steps per mu and the means of the CELL_SUMS and of
+    S_n / W ("slope"), from a row of averaging sums."""
     per_mu = averages[:(n_mu + 1) * MU_STRIDE].reshape(n_mu + 1, MU_STRIDE)
     blocks = per_mu[:, :n_blocks]
     crr = (blocks.sum(axis=1) + per_mu[:, MAX_BLOCKS]) / n_avg
     dev = per_mu[:, MAX_BLOCKS + 1] / n_avg  # Crr_n - c, c = Crr_{n_warm}
     with np.errstate(invalid="ignore"):
         crr_std = np.sqrt(np.maximum(per_mu[:, MAX_BLOCKS + 2] / n_avg - dev * dev, 0.0))
-        crr_sem = ((blocks / block).std(axis=1, ddof=1) / math.sqrt(n_blocks) if n_blocks >= 2
-                   else np.full(n_mu, np.nan))
+    crr_sem = np.full(n_mu + 1, np.nan)
+    if n_blocks >= 2:
+        crr_sem = batch_sem(blocks, averages[delta_ends_at(n_mu):][:n_blocks + 1], n_avg,
+                            block, dx)
     locked = per_mu[:, MAX_BLOCKS + 3].astype(np.int64)
-    mean = dict(zip(CELL_SUMS, averages[(n_mu + 1) * MU_STRIDE:] / n_avg), slope=crr[n_mu])
+    cells = averages[(n_mu + 1) * MU_STRIDE:delta_ends_at(n_mu)]
+    mean = dict(zip(CELL_SUMS, cells / n_avg), slope=crr[n_mu])
     return crr[:n_mu], crr_std[:n_mu], crr_sem[:n_mu], locked[:n_mu], mean
+
+
+def batch_sem(blocks, delta_ends, n_avg, block, dx):
+    """crr_sem from the block sums of Crr_n [mu, block] and delta at the block ends.
+
+    Batch means of X_n = Crr_n + (delta_n - delta_(n-1)) / dx, the step's energy balance
+    without the load's work on the tire's vertical motion (which telescopes, so that
+    batch means of Crr_n itself overstate the error, 4x in ``rolling``), and the part of
+    mean Crr that this work leaves, -(delta_end - delta_start) / (n_avg dx), in
+    quadrature (MODEL.md "Energy audit and error bars").
+    """
+    n_blocks = blocks.shape[1]
+    x = (blocks + np.diff(delta_ends) / dx) / block
+    with np.errstate(invalid="ignore"):
+        sem_x = x.std(axis=1, ddof=1) / math.sqrt(n_blocks)
+    ends = math.sqrt(2.0) * float(np.std(delta_ends, ddof=1)) / (n_avg * dx)
+    return np.hypot(sem_x, ends)
 
 
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
@@ -578,7 +598,7 @@ def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
         averages = series_averages(steps, (n0, block, n_blocks))
     n_avg = n_steps - n0
     crr, crr_std, crr_sem, locked, mean = averages_of(averages, setup.mu.size, n_avg, block,
-                                                      n_blocks)
+                                                      n_blocks, setup.dx)
     wedge = locked > 0
     crr, crr_std, crr_sem = (np.where(wedge, np.nan, x) for x in (crr, crr_std, crr_sem))
     audited = steps.get("audited", "damped" in steps)  # audit=False leaves its sums 0

@@ -141,15 +141,24 @@ def test_averages_and_batch_sem_by_hand():
     locked = np.zeros(x.shape, dtype=np.int64)
     locked[0, 0] = 4  # in the warm-up: not counted
     locked[0, 6] = 2
-    steps = {"crr": x, "locked": locked, "delta": np.arange(8.0)}
-    # blocks of 2 from step 1: means 2, 2, 6 (the last step dropped)
-    crr, std, sem, n_locked, mean = averages_of(series_averages(steps, (1, 2, 3)), 1, 7, 2, 3)
+    delta = np.array([1.0, 0.0, 2.0, 1.0, 1.0, 3.0, 0.0, 5.0])
+    steps = {"crr": x, "locked": locked, "delta": delta}
+    dx = 0.5
+    # blocks of 2 from step 1: sums 4, 4, 12 (the last step dropped); delta before the
+    # first (step 0) and at each block's last step (2, 4, 6): 1, 2, 1, 0, so the blocks
+    # of X_n = Crr_n + (delta_n - delta_(n-1)) / dx have means (4 + 2) / 2, (4 - 2) / 2,
+    # (12 - 2) / 2
+    crr, std, sem, n_locked, mean = averages_of(series_averages(steps, (1, 2, 3)), 1, 7, 2, 3,
+                                                dx)
     assert crr[0] == pytest.approx(120 / 7, rel=1e-15)
     assert std[0] == pytest.approx(np.std(x[0, 1:]), rel=1e-14)
-    assert sem[0] == pytest.approx(np.std([2, 2, 6], ddof=1) / math.sqrt(3), rel=1e-15)
-    assert n_locked[0] == 2 and mean["delta"] == 4.0 and mean["load"] == 0.0
+    ends = math.sqrt(2) * np.std([1, 2, 1, 0], ddof=1) / (7 * dx)
+    assert sem[0] == pytest.approx(math.hypot(np.std([3, 1, 5], ddof=1) / math.sqrt(3), ends),
+                                   rel=1e-15)
+    assert n_locked[0] == 2 and mean["delta"] == pytest.approx(12 / 7, rel=1e-15)
+    assert mean["load"] == 0.0
     # one block of 4: no error bar; the mean is still over all seven steps
-    crr, _, sem, _, _ = averages_of(series_averages(steps, (1, 4, 1)), 1, 7, 4, 1)
+    crr, _, sem, _, _ = averages_of(series_averages(steps, (1, 4, 1)), 1, 7, 4, 1, dx)
     assert np.isnan(sem[0]) and crr[0] == pytest.approx(120 / 7, rel=1e-15)
 
 
@@ -171,29 +180,22 @@ def test_too_short_for_an_error_bar_warns(ws, sine):
     assert np.isnan(r.crr_sem[0]) and np.isfinite(r.crr[0])
 
 
-def test_crr_sem_is_calibrated_on_patch(ws):
-    """The spread of mean Crr over 20 roads of one spectrum is what crr_sem says."""
-    rng = np.random.default_rng(2026)
+@pytest.mark.parametrize("kinematics, seed", [("patch", 2026), ("rolling", 7)])
+def test_crr_sem_is_calibrated(ws, kinematics, seed):
+    """The spread of mean Crr over 20 roads of one spectrum is what crr_sem says.
+
+    In ``rolling`` plain batch means of Crr_n gave 4x the spread here (0.27): the load's
+    work on the tire's vertical motion telescopes (MODEL.md).
+    """
+    rng = np.random.default_rng(seed)
     means, sems = [], []
     for _ in range(20):
         z = smooth_road(rng, 8000, DX, 2e-4)
-        r = compute(z, DX, **dict(ws, mu_loc=1e-3))
+        r = compute(z, DX, **dict(ws, mu_loc=1e-3, kinematics=kinematics))
         means.append(r.crr[0])
         sems.append(r.crr_sem[0])
     ratio = np.std(means, ddof=1) / math.sqrt(np.mean(np.square(sems)))
     assert 1 / 1.5 < ratio < 1.5, ratio
-
-
-def test_crr_sem_is_an_upper_bound_on_rolling(ws):
-    """MODEL.md: rolling's Crr_n is anti-correlated, so batch means overstate its error."""
-    rng = np.random.default_rng(7)
-    means, sems = [], []
-    for _ in range(20):
-        z = smooth_road(rng, 8000, DX, 2e-4)
-        r = compute(z, DX, **dict(ws, mu_loc=1e-3, kinematics="rolling"))
-        means.append(r.crr[0])
-        sems.append(r.crr_sem[0])
-    assert np.std(means, ddof=1) < math.sqrt(np.mean(np.square(sems)))
 
 
 @pytest.mark.parametrize("kinematics", ["patch", "rolling"])

@@ -272,7 +272,7 @@ def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None,
         Crr about a texture regression is mostly systematic (the texture the measures
         do not capture). Weighting then hands the fit to the profiles whose Crr
         fluctuates least (the smooth ones, and long scans) instead of treating the
-        surfaces alike, and for ``rolling`` crr_sem overstates the error (MODEL.md).
+        surfaces alike.
         ``chi2_red`` of a weighted fit says which case holds: near 1 the scatter is
         noise and the weights are right (several profiles of one surface, short
         profiles, differing lengths); far above 1 keep the unweighted fit and read

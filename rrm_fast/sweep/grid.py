@@ -44,7 +44,7 @@ THROUGHPUT = 5e8
 
 # Scalar results over cells (without mu_loc) and over (cell, mu_loc).
 CELL_FLOATS = ("crr_moment", "contact_fraction", "delta_mean")
-CELL_INTS = ("half_slots", "n_avg")
+CELL_INTS = ("half_slots", "n_warm", "n_avg", "sem_block")
 MU_FLOATS = ("crr", "crr_std", "crr_sem", "crr_dissipation")
 
 # Cost of an element-step of the coupled areal kernel (G > 0: one LCP per step) against

@@ -927,7 +927,7 @@ def build_dataset(grid, results: CellResults, *, resolved: dict, key: str, sourc
         **grid.rubber_attrs,
     })
     metadata.annotate(ds, with_failed=True)
-    for k in ("locked_steps", "half_slots", "n_avg") + tuple(
+    for k in ("locked_steps",) + CELL_INTS + tuple(
             k for k in HEATING_INTS if k in results.heating):
         ds[k].attrs["comment"] = "-1 where the cell failed"
     if results.heating:

@@ -399,10 +399,11 @@ def sem_calibration(size):
     return rows
 
 
-def lag1_block_correlation(r):
-    """Lag-1 correlation of the block means behind crr_sem (blocks of sem_block steps)."""
-    b = int(r.attrs["sem_block"])
-    x = r["crr_t"].values[int(r.attrs["n_warm"]):, 0]
+def lag1_block_correlation(r, dx=DX):
+    """Lag-1 correlation of the block means behind crr_sem (blocks of sem_block steps of
+    X_n = Crr_n + (delta_n - delta_(n-1)) / dx, MODEL.md)."""
+    b, n0 = int(r.attrs["sem_block"]), int(r.attrs["n_warm"])
+    x = r["crr_t"].values[n0:, 0] + np.diff(r["delta_t"].values[n0 - 1:]) / dx
     blocks = x[: x.size // b * b].reshape(-1, b).mean(axis=1)
     dev = blocks - blocks.mean()
     return float(np.sum(dev[1:] * dev[:-1]) / np.sum(dev * dev))
@@ -697,8 +698,8 @@ WS cone ({int(ds['crr'].size)} values, {int((ds['status'] == 1).sum())} wedge-lo
   correlates with the slope of its own road sample, which it cannot at C = 0.
   On station_10 (K 3e8, mu 1e-3) crr goes from {r['st10'][0][1]:.4f} to {st_last[1]:.4f}
   as C rises to 1e5: the first value is noise, the fall of {st_last[4]:.4f} matches the
-  pieces' systematic shift, although it lies within one crr_sem ({st_last[3]:.4f}): crr_sem
-  overstates rolling's error (part e), so "within crr_sem" does not make it noise.
+  pieces' systematic shift and is {abs(st_last[4]) / st_last[3]:.1f} times its crr_sem
+  ({st_last[3]:.4f}): not noise.
   Longer profiles shrink the spread, not the bias (length table).
 - **(c) Resolution.** On the smooth E2 surrogate (texture down to 1 mm) `patch`'s Eq. 4
   converges to the dissipation as dx -> 0, at second order: with the finite-span term
@@ -719,18 +720,19 @@ WS cone ({int(ds['crr'].size)} values, {int((ds['status'] == 1).sum())} wedge-lo
   ({', '.join(f'{row[7]:.3f}' for row in wide[1:])} of it on the Gaussian roads; on the
   chipseal even a {st_windows[-1][1]} mm window leaves {st_windows[-1][7]:.2f}). Realistic
   parameters are tabled in part (d).
-- **(e) crr_sem** is a conservative error bar for `patch` on independent roads of one
-  spectrum: the spread of the means is {min(row[7] for row in patch_cal):.2f} to
-  {max(row[7] for row in patch_cal):.2f} of the rms crr_sem (pooled over
-  {patch_cal[0][3]} roads per length: {', '.join(f'{row[7]:.2f}' for row in patch_cal)} at
-  {', '.join(f'{row[0]:g}' for row in patch_cal)} m, no trend with length; one set of
-  {size['roads']} scatters: {'; '.join(row[2] for row in patch_cal)}). Consecutive block
-  means are anti-correlated (lag-1 {np.mean([row[9] for row in patch_cal]):+.2f}), which
-  alone predicts {np.mean([row[10] for row in patch_cal]):.2f}: the stored energy's share
-  of each block's mean cancels between neighbours. For `rolling` it is an upper bound that
-  loosens with length ({', '.join(f'{row[7]:.2f}' for row in rolling_cal)}): the block
-  means alternate (lag-1 {np.mean([row[9] for row in rolling_cal]):+.2f}) and the mean's
-  error falls like 1/length (the length table of part b), not 1/sqrt(length).
+- **(e) crr_sem** is calibrated in both kinematics on independent roads of one spectrum:
+  the spread of the means is {min(row[7] for row in r['cal']):.2f} to
+  {max(row[7] for row in r['cal']):.2f} of the rms crr_sem (pooled over
+  {patch_cal[0][3]} roads per length, 0.4 to 4 m; `patch`
+  {', '.join(f'{row[7]:.2f}' for row in patch_cal)}, `rolling`
+  {', '.join(f'{row[7]:.2f}' for row in rolling_cal)}, no trend with length; one set of
+  {size['roads']} scatters: {'; '.join(row[2] for row in r['cal'])}). It is the batch
+  means of Crr_n + (delta_n - delta_(n-1)) / dx plus the tire's heave between the first
+  and last averaged step in quadrature (MODEL.md): plain batch means of Crr_n gave
+  `rolling` 4x its error, because the load's work on the heave telescopes. What is left
+  is anti-correlated in `rolling` (lag-1 {np.mean([row[9] for row in rolling_cal]):+.2f}
+  against {np.mean([row[9] for row in patch_cal]):+.2f} in `patch`), where the heave term
+  dominates the error.
 
 ## (a) Energy consistency
 
@@ -866,7 +868,7 @@ Error bars in the analysis: the Crr-on-MPD fit at the preset, unweighted and wei
 chi^2/dof far above 1 (patch: {r['fit'][0][5]:.3g}) says the scatter about the line is
 texture, not the finite length of the profiles, so the weighted fit (which follows the
 profiles with the smallest error bars) is not the better one here; for rolling
-chi^2/dof = {r['fit'][1][5]:.2g} < 1 because crr_sem overstates its error (part e). The
+chi^2/dof = {r['fit'][1][5]:.2g}: there the profiles' scatter is their finite length. The
 analysis therefore keeps weighting off by default and draws crr_sem as error bars.
 
 ## (e) Calibration of crr_sem

@@ -14,7 +14,8 @@ from rrm_fast.profiles import load_profile, surrogate
 
 from helpers import assert_in, squash
 
-PER_CELL = ("crr_moment", "contact_fraction", "delta_mean", "half_slots", "n_avg")
+PER_CELL = ("crr_moment", "contact_fraction", "delta_mean", "half_slots", "n_warm", "n_avg",
+            "sem_block")
 
 
 @pytest.fixture
@@ -36,11 +37,11 @@ def test_cells_equal_simulate_exactly(result, tmp_path):
                                 speed=4.31, K=float(K), C=float(C),
                                 mu_loc=list(ds.mu_loc.values))
         cell = ds.sel(profile=name, K=K, C=C)
-        for var in ("crr", "crr_std", "locked_steps", "status", "crr_moment",
-                    "contact_fraction", "delta_mean"):
+        for var in ("crr", "crr_std", "crr_sem", "crr_dissipation", "locked_steps", "status",
+                    "crr_moment", "contact_fraction", "delta_mean"):
             np.testing.assert_array_equal(cell[var].values, ref[var].values, err_msg=var)
-        assert int(cell.half_slots) == ref.attrs["half_slots"]
-        assert int(cell.n_avg) == ref.attrs["n_avg"]
+        for var in ("half_slots", "n_warm", "n_avg", "sem_block"):
+            assert int(cell[var]) == ref.attrs[var], var
         assert str(cell.error.values) == ""
         # the stored heights redraw the cell
         n = int(cell.n_samples)
