@@ -222,12 +222,20 @@ class Rubber:
     def from_table(cls, path, *, name=None, K=None, C=0.0, shift=None, description=""):
         """A compound from a Prony table, in one of two layouts.
 
-        - A CSV whose header names the columns ``K_i`` [N m-3] and ``tau_i`` [s], one arm
-          a row; ``K`` (the long-time stiffness) is then an argument.
-        - An FE material-card style list, one arm a line ``g_i, tau_i``: relative moduli,
-          fractions of the instantaneous stiffness K_0 = K / (1 - sum g_i), as in
-          ``*VISCOELASTIC, TIME=PRONY`` cards; ``K`` scales it.
-        Lines starting with ``*`` or ``#`` are comments.
+        - A CSV table whose header line names a stiffness column ``K_i`` (or ``k``) and a
+          relaxation-time column ``tau_i`` (or ``tau``), one arm a row; ``K`` (the
+          long-time stiffness) is then an argument. Names are matched ignoring case and
+          surrounding spaces; a unit in brackets or parentheses after a name (``K_i [N
+          m-3]``, ``tau_i (ms)``, in UDUNITS or pint spelling) is converted to N m-3 and
+          s, and one that is not a layer stiffness or a time is refused. Other columns
+          are ignored. Fields are separated by the header's separator: comma, semicolon
+          or tab.
+        - An FE material-card style list without a header, one arm a line ``g_i, tau_i``:
+          relative moduli, fractions of the instantaneous stiffness K_0 = K / (1 - sum
+          g_i), as in ``*VISCOELASTIC, TIME=PRONY`` cards (``g_i, k_i, tau_i``: the last
+          field is tau_i [s]); ``K`` scales it.
+        Lines starting with ``*`` or ``#`` are comments. The file is UTF-8 text (a byte
+        order mark is allowed).
 
         Parameters
         ----------
@@ -240,45 +248,37 @@ class Rubber:
             Kelvin-Voigt dashpot [N s m-3], default 0.
         shift : WLF or Arrhenius, optional
         description : str, optional
+
+        Raises
+        ------
+        ParameterError
+            An unreadable file, a header without the two columns, a unit that is not a
+            stiffness or a time, a field that is not a number or an invalid arm (the file
+            and line named), or no K.
         """
         path = Path(path)
+        label = str(path)
         try:
-            text = path.read_text(encoding="utf-8", errors="strict")
+            text = path.read_text(encoding="utf-8-sig", errors="strict")
         except (OSError, UnicodeDecodeError) as exc:
-            raise ParameterError(f"cannot read the Prony table {str(path)!r}: {exc}") from None
-        lines = [ln.strip() for ln in text.splitlines()
+            raise ParameterError(f"cannot read the Prony table {label!r}: {exc}; give a "
+                                 "UTF-8 text file.") from None
+        lines = [(n, ln.strip()) for n, ln in enumerate(text.splitlines(), start=1)
                  if ln.strip() and not ln.lstrip().startswith(("*", "#"))]
         if not lines:
-            raise ParameterError(f"the Prony table {str(path)!r} has no arms.")
-        header = [h.strip().lower() for h in re.split(r"[,;\t]", lines[0])]
-        arms = []
-        if "k_i" in header and "tau_i" in header:
-            rows = csv.DictReader(lines, fieldnames=header)
-            next(rows)
-            for i, row in enumerate(rows):
-                arms.append((row["k_i"], row["tau_i"]))
+            raise ParameterError(f"the Prony table {label!r} has no arms.")
+        if not all(_is_number(p) for p in _card_fields(lines[0][1])):
+            arms = _table_arms(label, lines)
             if K is None:
-                raise ParameterError(f"{str(path)!r}: give K, the long-time stiffness [N m-3].")
+                raise ParameterError(f"{label!r}: give K, the long-time stiffness [N m-3].")
         else:
             if K is None:
                 raise ParameterError(
-                    f"{str(path)!r} is a relative (g_i, tau_i) card: give K, the long-time "
+                    f"{label!r} is a relative (g_i, tau_i) card: give K, the long-time "
                     "stiffness [N m-3], to scale it.")
-            g = []
-            for i, ln in enumerate(lines):
-                parts = [p for p in re.split(r"[,;\s]+", ln) if p]
-                if len(parts) < 2:
-                    raise ParameterError(f"{str(path)!r} line {i + 1}: expected 'g_i, tau_i'.")
-                g.append((float(parts[0]), float(parts[-1])))
-            total = sum(gi for gi, _ in g)
-            if not 0.0 <= total < 1.0:
-                raise ParameterError(f"{str(path)!r}: the relative moduli g_i sum to {total!r}; "
-                                     "they must sum to less than 1.")
-            # g_i are fractions of the instantaneous stiffness K0 = K / (1 - sum g)
-            k0 = K / (1.0 - total)
-            arms = [(gi * k0, ti) for gi, ti in g]
+            arms = _card_arms(label, lines, K)
         return cls(name or path.stem, description or f"Prony table {path.name}", float(K),
-                   float(C), tuple(arms), shift, source=str(path))
+                   float(C), tuple(arms), shift, source=label)
 
     @classmethod
     def from_master_curve(cls, *, storage, loss, frequency=None, omega=None, T_ref,
@@ -375,6 +375,174 @@ class Rubber:
                 f"{miss_stor:.2%}, of E'' {miss_loss:.2%}")
         return replace(fitted, description=description or auto,
                        source=f"pyvisco {version} master-curve fit")
+
+
+# The columns of a Prony table: symbol, the names it goes by (lower case), SI unit, what it
+# is and units that convert to it, for messages.
+_TABLE_COLUMNS = (
+    ("K_i", ("k_i", "k"), "N m-3", "layer stiffness", "MN m-3, N/mm^3"),
+    ("tau_i", ("tau_i", "tau"), "s", "time", "ms, us"),
+)
+# A header field: a name, then optionally a unit in brackets or parentheses.
+_HEADER_FIELD = re.compile(r"(?P<name>[^\[(]*?)\s*(?:[\[(]\s*(?P<unit>[^\])]*?)\s*[\])])?")
+_SEPARATORS = ",;\t"
+
+
+def _is_number(text) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
+def _card_fields(line):
+    return [p for p in re.split(r"[,;\s]+", line) if p]
+
+
+def _table_arms(label, lines):
+    """The (K_i [N m-3], tau_i [s]) arms of a table with a header, or ParameterError.
+
+    ``lines`` are the (line number, text) pairs of the file without comments and blank
+    lines, the header first.
+    """
+    (n0, header), rows = lines[0], lines[1:]
+    separator = max(_SEPARATORS, key=header.count)  # a tie (none there): the comma
+    fields = [f.strip() for f in next(csv.reader([header], delimiter=separator))]
+    columns = [_table_column(label, n0, fields, *spec) for spec in _TABLE_COLUMNS]
+    if not rows:
+        raise ParameterError(f"the Prony table {label!r} has a header and no arms: give one "
+                             "arm a line after it.")
+    need = max(i for i, _ in columns) + 1
+    arms = []
+    for n, line in rows:
+        row = next(csv.reader([line], delimiter=separator))
+        if len(row) < need:
+            raise ParameterError(
+                f"the Prony table {label!r} line {n}: {len(row)} field(s) where the header "
+                f"has {len(fields)}: separate the fields with {separator!r}, as the header "
+                "does.")
+        k, tau = (_table_number(label, n, spec[0], row[i], separator) * mul / div
+                  for (i, (mul, div)), spec in zip(columns, _TABLE_COLUMNS))
+        arms.append(_checked_arm(label, n, k, tau))
+    return arms
+
+
+def _table_column(label, n, fields, symbol, names, si, what, examples):
+    """(index, (multiplier, divisor) to ``si``) of the one header field naming ``symbol``."""
+    parsed = [_HEADER_FIELD.fullmatch(f) for f in fields]
+    found = [i for i, m in enumerate(parsed) if m and m["name"].lower() in names]
+    if len(found) != 1:
+        listed = ", ".join(map(repr, fields))
+        listed = listed if len(listed) <= 200 else listed[:200] + "..."
+        expected = " and ".join(f"{sym} (or {alias[-1]}) [{u}]"
+                                for sym, alias, u, *_ in _TABLE_COLUMNS)
+        hint = ""
+        if len(fields) == 1:
+            hint = " Separate the columns with a comma, a semicolon or a tab."
+        elif symbol == "K_i" and any(m and m["name"].lower() in ("e_i", "e") for m in parsed):
+            hint = (" A modulus E_i [Pa] is not the model's stiffness: give K_i = E_i / h for "
+                    "the tread depth h [m] (rrm_fast.rubber.layer_stiffness).")
+        elif symbol == "K_i" and any(m and m["name"].lower() in ("g_i", "g") for m in parsed):
+            hint = " A relative (g_i, tau_i) card is read without a header line: remove it."
+        raise ParameterError(
+            f"the Prony table {label!r} line {n}: the header has "
+            f"{'no' if not found else 'more than one'} {symbol} column (its columns: "
+            f"{listed}); expected the columns {expected}, named in any case with an "
+            "optional unit in brackets, e.g. 'K_i [N m-3],tau_i [s]'." + hint)
+    i = found[0]
+    unit = parsed[i]["unit"]
+    if not unit or unit == si:
+        return i, (1.0, 1.0)
+    try:
+        return i, _unit_size(unit, si)
+    except ParameterError:
+        hint = ""
+        if symbol == "K_i" and _converts(unit, "Pa"):
+            hint = (f": {unit} is a unit of modulus, and K_i = E_i / h over the tread depth "
+                    "h [m] (rrm_fast.rubber.layer_stiffness)")
+        raise ParameterError(
+            f"the Prony table {label!r} line {n}: column {fields[i]!r}: {unit!r} is not a "
+            f"unit of {what} [{si}]{hint}; give {symbol} in {si} or a unit that converts "
+            f"to it (e.g. {examples})."
+        ) from None
+
+
+def _unit_size(unit, si):
+    """(multiplier, divisor) from ``unit`` (UDUNITS or pint spelling) to ``si``, or
+    ParameterError.
+
+    pint's sizes of prefixed units can be an ulp off (N mm-3 is 999999999.9999999 N m-3):
+    rounded to 15 digits, and a unit smaller than ``si`` divides by the inverse, so that a
+    column of 10 [us] is 1e-5 s exactly, as 1e-5 [s] would be.
+    """
+    from .params import pint_unit, quantity
+
+    try:  # "N m-3" is UDUNITS; pint reads it as N m - 3
+        size = quantity(f"1 {pint_unit(unit)}", si, unit, unit)
+    except ParameterError:
+        size = quantity(f"1 {unit}", si, unit, unit)
+    if not (math.isfinite(size) and size > 0.0):
+        raise ParameterError(f"{unit!r} has the size {size!r} {si}.")
+    if size < 1.0:
+        return 1.0, float(f"{1.0 / size:.15g}")
+    return float(f"{size:.15g}"), 1.0
+
+
+def _converts(unit, si):
+    try:
+        _unit_size(unit, si)
+    except ParameterError:
+        return False
+    return True
+
+
+def _table_number(label, n, symbol, text, separator):
+    try:
+        return float(text)
+    except ValueError:
+        hint = ""
+        if separator != "," and _is_number(text.replace(",", ".")):
+            hint = ": write the decimal point as '.'"
+        raise ParameterError(f"the Prony table {label!r} line {n}: {symbol} = "
+                             f"{_excerpt(text.strip())} is not a number{hint}.") from None
+
+
+def _checked_arm(label, n, k, tau):
+    if not (math.isfinite(k) and k > 0.0 and math.isfinite(tau) and tau > 0.0):
+        raise ParameterError(
+            f"the Prony table {label!r} line {n}: (K_i, tau_i) = ({k!r}, {tau!r}): an arm "
+            "needs a finite stiffness K_i > 0 [N m-3] and a finite relaxation time "
+            "tau_i > 0 [s].")
+    return k, tau
+
+
+def _card_arms(label, lines, K):
+    """The arms of a relative (g_i, tau_i) card scaled by the long-time stiffness ``K``."""
+    g = []
+    for n, line in lines:
+        parts = _card_fields(line)
+        if len(parts) < 2:
+            raise ParameterError(f"the Prony table {label!r} line {n}: expected 'g_i, tau_i', "
+                                 f"found {_excerpt(line)}.")
+        gi, ti = (_table_number(label, n, symbol, text, ",")
+                  for symbol, text in (("g_i", parts[0]), ("tau_i", parts[-1])))
+        if not (math.isfinite(gi) and gi > 0.0 and math.isfinite(ti) and ti > 0.0):
+            raise ParameterError(
+                f"the Prony table {label!r} line {n}: (g_i, tau_i) = ({gi!r}, {ti!r}): an arm "
+                "needs a finite relative modulus g_i > 0 and a finite relaxation time "
+                "tau_i > 0 [s].")
+        g.append((gi, ti))
+    total = sum(gi for gi, _ in g)
+    if not total < 1.0:
+        hint = (": values above 1 look like stiffnesses K_i [N m-3]; a table of those needs a "
+                "header line, e.g. 'K_i [N m-3],tau_i [s]'"
+                if any(gi > 1.0 for gi, _ in g) else "")
+        raise ParameterError(f"{label!r}: the relative moduli g_i sum to {total!r}; they must "
+                             f"sum to less than 1{hint}.")
+    # g_i are fractions of the instantaneous stiffness K0 = K / (1 - sum g)
+    k0 = K / (1.0 - total)
+    return [(gi * k0, ti) for gi, ti in g]
 
 
 def _pyvisco():

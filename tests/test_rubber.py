@@ -78,6 +78,65 @@ def test_tables(tmp_path):
         Rubber.from_table(tmp_path / "bad.inp", K=1e8)
 
 
+ARMS = ((1e8, 1e-3), (2e8, 1e-5))
+
+
+@pytest.mark.parametrize("text", [
+    "K_i [N m-3],tau_i [s]\n1e8,1e-3\n2e8,1e-5\n",
+    "\ufeffK_i,tau_i\n1e8,1e-3\n2e8,1e-5\n",  # a byte order mark, as spreadsheets write
+    "k,tau\n1e8,1e-3\n2e8,1e-5\n",
+    "K_I (N/m^3) ; Tau_i (s)\n1e8;1e-3\n2e8;1e-5\n",
+    "K_i\ttau_i\n1e8\t1e-3\n2e8\t1e-5\n",
+    '"i","tau_i [us]","K_i [MN m-3]"\n1,1000,100\n2,10,200\n',  # by name, converted
+    "K_i [N/mm^3],tau_i [ms]\n0.1,1\n0.2,0.01\n",
+])
+def test_table_columns_are_found_by_name_and_their_units_converted(tmp_path, text):
+    path = tmp_path / "arms.csv"
+    path.write_text(text, encoding="utf-8")
+    assert Rubber.from_table(path, K=3e8).prony == ARMS  # exactly: 10 us is 1e-5 s
+
+
+@pytest.mark.parametrize("text, message", [
+    ("stiffness,time\n1e8,1e-3\n",
+     r"arms.csv' line 1: the header has no K_i column \(its columns: 'stiffness', 'time'\); "
+     r"expected the columns K_i \(or k\) \[N m-3\] and tau_i \(or tau\) \[s\]"),
+    ("K_i tau_i\n1e8 1e-3\n", "Separate the columns with a comma, a semicolon or a tab"),
+    ("K_i,k,tau\n1e8,1e8,1e-3\n", "the header has more than one K_i column"),
+    ("K_i,tau_i\n", "has a header and no arms"),
+    ("K_i,tau_i [m]\n1e8,1e-3\n",
+     r"line 1: column 'tau_i \[m\]': 'm' is not a unit of time \[s\]; give tau_i in s"),
+    ("K_i [MPa],tau_i [s]\n1,1e-3\n",
+     r"'MPa' is not a unit of layer stiffness \[N m-3\]: MPa is a unit of modulus, and "
+     r"K_i = E_i / h"),
+    ("E_i [MPa],tau_i [s]\n1,1e-3\n", r"no K_i column .* K_i = E_i / h for the tread depth"),
+    ("g_i,tau_i\n0.5,1e-3\n", r"no K_i column .* read without a header line"),
+    ("# two arms\nK_i,tau_i\n1e8,1e-3\n\n2e8,abc\n",
+     "arms.csv' line 5: tau_i = 'abc' is not a number"),
+    ("K_i;tau_i\n1,5e8;1e-3\n", r"line 2: K_i = '1,5e8' is not a number: write the decimal "
+                                 r"point as '\.'"),
+    ("K_i;tau_i\n1e8,1e-3\n", r"line 2: 1 field\(s\) where the header has 2: separate the "
+                               "fields with ';'"),
+    ("K_i,tau_i\n1e8,1e-3\n-1e8,1e-3\n",
+     r"line 3: \(K_i, tau_i\) = \(-100000000.0, 0.001\): an arm needs"),
+    ("*VISCOELASTIC, TIME=PRONY\n0.5, 0.0, 1e-3\n0.25, 0.0, 1e-5x\n",
+     "arms.csv' line 3: tau_i = '1e-5x' is not a number"),
+    ("0.5, 1e-3\n0.25\n", "line 2: expected 'g_i, tau_i'"),
+    ("1e8,1e-3\n2e8,1e-5\n", "g_i sum to 300000000.0; .* a table of those needs a header"),
+])
+def test_table_errors_name_the_file_and_line(tmp_path, text, message):
+    path = tmp_path / "arms.csv"
+    path.write_text(text, encoding="utf-8")
+    with raises(ParameterError, message):
+        Rubber.from_table(path, K=3e8)
+
+
+def test_a_table_that_is_not_utf8_is_refused(tmp_path):
+    path = tmp_path / "arms.csv"
+    path.write_bytes("K_i,tau_i\n1e8,1e-3\n".encode("utf-16"))
+    with raises(ParameterError, "cannot read the Prony table .*arms.csv'.* give a UTF-8"):
+        Rubber.from_table(path, K=3e8)
+
+
 def test_generic_tread_is_documented_and_near_the_ws_rubber_at_room_temperature():
     g = GENERIC_TREAD
     assert "Williams, Landel, Ferry" in g.description and len(g.prony) == 9

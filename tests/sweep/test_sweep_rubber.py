@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 import pytest
+import yaml
 
 import rrm_fast
 import rrm_fast.sweep as sweep
@@ -17,7 +18,7 @@ from rrm_fast import analysis
 from rrm_fast.errors import ConfigError
 from rrm_fast.rubber import GENERIC_TREAD
 
-from helpers import raises
+from helpers import assert_in, raises, squash
 
 WS = {"radius": 0.029, "width": 0.060, "load": 130.67, "speed": 4.31}
 CELL_VARS = ("crr", "crr_std", "crr_sem", "crr_dissipation", "locked_steps", "status",
@@ -184,7 +185,8 @@ def test_prony_file_errors(config, tmp_path):
         sweep.load_config(with_rubber(config, K=3.0e8, C=0.0, prony_file="missing.csv"),
                           base_dir=tmp_path)
     (tmp_path / "bad.csv").write_text("K_i,tau_i\n1e8,abc\n")
-    with raises(ConfigError, "rubber.prony_file: prony = .* is not a sequence of"):
+    with raises(ConfigError, "rubber.prony_file: the Prony table .*bad.csv' line 2: tau_i = "
+                             "'abc' is not a number"):
         sweep.load_config(with_rubber(config, K=3.0e8, C=0.0, prony_file="bad.csv"),
                           base_dir=tmp_path)
     # a relative (g_i, tau_i) card scales with K: it cannot follow a K axis
@@ -197,3 +199,18 @@ def test_prony_file_errors(config, tmp_path):
                             base_dir=tmp_path)
     np.testing.assert_allclose([k for k, _ in cfg.rubber_arms()], [3e8 * 0.3 / 0.5,
                                                                    3e8 * 0.2 / 0.5])
+
+
+def test_a_bad_prony_table_is_a_config_error_on_the_command_line(config, tmp_path, capsys):
+    """One paragraph on stderr and exit 2, not a traceback (the file and line named)."""
+    from rrm_fast.sweep.__main__ import main
+
+    (tmp_path / "arms.csv").write_text("\ufeffK_i [N m-3];tau_i [s]\n2e8;1e-5\n1e8;0,3e-3\n")
+    path = tmp_path / "c.yaml"
+    path.write_text(yaml.safe_dump(with_rubber(config, K=3.0e8, C=0.0, prony_file="arms.csv")))
+    assert main([str(path), "--dry-run"]) == 2
+    err = capsys.readouterr().err
+    assert squash(err).startswith("rrm_fast.sweep: error: rubber.prony_file: the Prony table ")
+    assert_in(err, "arms.csv' line 3: tau_i = '0,3e-3' is not a number: write the decimal "
+                   "point as '.'")
+    assert "Traceback" not in err and "\n\n" not in err.strip()
