@@ -11,10 +11,10 @@ Section 1 holds the compiled pieces (private), each testable alone: the tridiago
 column solve and its LCP (Chandrasekaran's method), the step's LCP with the load balance
 (Newton on delta), the per-row Eq. 2/Eq. 4 bookkeeping and the two time loops (uncoupled:
 the water-fill of Eq. 3 over all elements; coupled: the LCP). They reuse the 1-D kernel's
-compiled Eq. 2 factor table, Eq. 3 Newton and tangential sums. Section 2 is the plain
-numpy version (tests and benchmarks only). Section 3 validates, runs step 1 (through
-:func:`rrm_fast.model.prepare`), runs a kernel and reduces the steps (through
-:func:`rrm_fast.model._reduce`) into the Dataset of :func:`simulate_areal`.
+compiled Eq. 2 factor table and Eq. 3 Newton. Section 2 is the plain numpy version (tests
+and benchmarks only). Section 3 validates, runs step 1 (through :func:`rrm_fast.model.
+prepare`), runs a kernel and reduces the steps (through :func:`rrm_fast.model._reduce`)
+into the Dataset of :func:`simulate_areal`.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ from numba import njit
 
 from . import metadata
 from .errors import ParameterError, ProfileError
-from .kernel import CHUNK, FAST, _friction_factors, _newton, _tangential_sums
+from .kernel import AUDIT_KEYS, CHUNK, FAST, _friction_factors, _newton
 from .model import Result, Setup, _reduce, prepare, to_dataset
 from .reference import solve_load_sorted
 
@@ -283,26 +283,46 @@ def _quadratic_column(w, j, omega):
     return total
 
 
+# S_n = sum_k F_k s_k is Eq. 2's sum at mu = 0 (phi = (s + 0) / (1 - 0 s) = s exactly),
+# so the loops form it as one more mu = 0 column of the Eq. 2 tables, through the same
+# code as every Crr_n(mu): where mu_loc holds 0 (at any place) the two are the same
+# numbers and crr_dissipation keeps its exact 0 at C = 0 (MODEL.md "Averaging", "Energy
+# audit"). A running sum of F s beside per-row sums of F phi differed in the last bits.
+
+@njit(nogil=True, cache=True)
+def _with_slope_column(mu):
+    """mu_loc with a trailing 0.0: the Eq. 2 factors of its last column are the slopes s."""
+    out = np.empty(mu.shape[0] + 1)
+    out[:mu.shape[0]] = mu
+    out[mu.shape[0]] = 0.0
+    return out
+
+
 @njit(nogil=True, cache=True, fastmath=FAST)
-def _row_eq2(force, phi, o, n_slots, slope, first, row_sums, row_load):
-    """Per row: its load, its Eq. 2 sums for every mu; returns sum F s over all rows."""
-    n_rows = row_sums.shape[0]
-    acc_s = 0.0
+def _row_eq2(force, phi, o, n_slots, row_sums):
+    """``row_sums[r, q]`` = sum_k F_{r,k} phi[r, q, o + k] for every row and column.
+
+    One loop for every column (each mu, and the slope column last), so a column of
+    equal factors gives equal sums; ``force`` is row-major (r n_slots + k).
+    """
+    n_rows, n_cols = row_sums.shape
     for r in range(n_rows):
-        base = r * n_slots
-        fr = force[base:base + n_slots]
-        phi0 = phi[r, 0, o:o + n_slots]
-        sn = slope[r, first:first + n_slots]
-        acc = 0.0
-        total = 0.0
-        for i in range(n_slots):
-            f = fr[i]
-            total += f
-            acc += f * phi0[i]
-            acc_s += f * sn[i]
-        row_sums[r, 0] = acc
-        row_load[r] = total
-    return acc_s
+        fr = force[r * n_slots:(r + 1) * n_slots]
+        for q in range(n_cols):
+            pq = phi[r, q, o:o + n_slots]
+            acc = 0.0
+            for i in range(n_slots):
+                acc += fr[i] * pq[i]
+            row_sums[r, q] = acc
+
+
+@njit(nogil=True, cache=True)
+def _sum_rows(row_sums, q):
+    """sum_r row_sums[r, q] in row order from +0.0: Crr_n W and S_n from their row sums."""
+    total = 0.0
+    for r in range(row_sums.shape[0]):
+        total += row_sums[r, q]
+    return total
 
 
 @njit(nogil=True, cache=True, inline="always")
@@ -310,16 +330,16 @@ def _eq4_step(n, o, chunk, n_steps, first_avg, n_slots, force, row_sums, row_loa
               load, crr_block, locked_block, crr_t, locked_t, crr_row, load_row):
     """Eq. 4 of step n from the per-row Eq. 2 sums, wedge locks, row accumulators.
 
-    ``row_sums[r, q]`` holds sum_k F_{r,k} phi(mu_q) of row r. Crr_n(mu) is their sum over
-    rows / W (NaN where an element in contact is wedge-locked); from ``first_avg`` on the
-    row sums and row loads are accumulated into ``crr_row`` (mu, row) and ``load_row``.
+    ``row_sums[r, q]`` holds sum_k F_{r,k} phi(mu_q) of row r (q < n_mu; the slope column
+    after them is not read here). Crr_n(mu) is their sum over rows / W (NaN where an
+    element in contact is wedge-locked); from ``first_avg`` on the row sums and row loads
+    are accumulated into ``crr_row`` (mu, row) and ``load_row``.
     """
-    n_rows, n_mu = row_sums.shape
+    n_rows = row_sums.shape[0]
+    n_mu = crr_block.shape[1]
     for q in range(n_mu):
-        acc = 0.0
         n_locked = 0
         for r in range(n_rows):
-            acc += row_sums[r, q]
             lk = locked[r, q]
             if lk[o + n_slots] != lk[o]:
                 base = r * n_slots
@@ -327,7 +347,7 @@ def _eq4_step(n, o, chunk, n_steps, first_avg, n_slots, force, row_sums, row_loa
                     if force[base + i] > 0.0 and lk[o + i + 1] != lk[o + i]:
                         n_locked += 1
         locked_block[o, q] = n_locked
-        crr_block[o, q] = acc / load if n_locked == 0 else math.nan
+        crr_block[o, q] = _sum_rows(row_sums, q) / load if n_locked == 0 else math.nan
     if n >= first_avg:
         for r in range(n_rows):
             load_row[r] += row_load[r]
@@ -342,20 +362,17 @@ def _eq4_step(n, o, chunk, n_steps, first_avg, n_slots, force, row_sums, row_loa
 
 
 @njit(nogil=True, cache=True)
-def _road_tables(z, void, dx):
-    """The road as the rubber meets it (-inf on voids), central slopes, rubber counts."""
+def _road_tables(z, void):
+    """The road as the rubber meets it (-inf on voids) and the rubber counts."""
     n_rows, m = z.shape
     road = np.empty((n_rows, m))
-    slope = np.zeros((n_rows, m))  # s_{r,j} of Eq. 2
     rubber_below = np.zeros(m + 1, dtype=np.int64)
     for j in range(m):
         rubber_below[j + 1] = rubber_below[j] + (1 if void[j] == 0.0 else 0)
     for r in range(n_rows):
         for j in range(m):
             road[r, j] = z[r, j] - void[j]
-            if 0 < j < m - 1:
-                slope[r, j] = (z[r, j + 1] - z[r, j - 1]) / (2.0 * dx)
-    return road, slope, rubber_below
+    return road, rubber_below
 
 
 @njit(nogil=True, cache=True, fastmath=FAST)
@@ -376,16 +393,17 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     n_steps = crr_t.shape[1]
     target = load / area
     w = np.zeros((n_rows, z.shape[1] if rolling else n_slots))
-    road, slope, rubber_below = _road_tables(z, void, dx)
+    road, rubber_below = _road_tables(z, void)
     with_moment = False
     for i in range(n_slots):
         with_moment |= h_slope[i] != 0.0
     a = np.empty(n_rows * n_slots)
     force = np.empty(n_rows * n_slots)
-    row_sums = np.empty((n_rows, n_mu))
+    mu_s = _with_slope_column(mu)  # column n_mu: phi = s, the sums of S_n
+    row_sums = np.empty((n_rows, n_mu + 1))
     row_load = np.empty(n_rows)
-    phi = np.empty((n_rows, n_mu, chunk + n_slots - 1))
-    locked = np.empty((n_rows, n_mu, chunk + n_slots), dtype=np.int64)
+    phi = np.empty((n_rows, n_mu + 1, chunk + n_slots - 1))
+    locked = np.empty((n_rows, n_mu + 1, chunk + n_slots), dtype=np.int64)
     crr_block = np.empty((chunk, n_mu))
     locked_block = np.empty((chunk, n_mu), dtype=np.int64)
     d = delta_start
@@ -395,7 +413,7 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         o = n % chunk
         if o == 0:
             for r in range(n_rows):
-                _friction_factors(z[r], dx, mu, first, phi[r], locked[r])
+                _friction_factors(z[r], dx, mu_s, first, phi[r], locked[r])
         w_off = first if rolling else 0
         # Offsets a_{r,k} = h_k - z_{r,j} + beta w_prev (+inf when void) and the active set
         # at the warm start, in one pass over all elements (Eq. 3 over the whole grid).
@@ -413,22 +431,18 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                 count += active
                 total += ai if active else 0.0
         d = _newton(a, target, d, count, total)
-        # F = A_e max(0, g - w_free), w = w_free + F / A_e; Eq. 2 of the first mu, the
-        # friction-free sum and the energy sums in the same pass, row by row.
+        # F = A_e max(0, g - w_free), w = w_free + F / A_e, and the energy sums in one
+        # pass, row by row; Eq. 2 after it (_row_eq2).
         in_contact = 0
         total = 0.0
-        acc_s = 0.0
         damped = 0.0
         released = 0.0
         stored = 0.0
         for r in range(n_rows):
             wr = w[r, w_off:w_off + n_slots]
-            sn = slope[r, first:last]
-            phi0 = phi[r, 0, o:o + n_slots]
             base = r * n_slots
             ar = a[base:base + n_slots]
             fr = force[base:base + n_slots]
-            acc = 0.0
             row_total = 0.0
             for i in range(n_slots):
                 ai = ar[i]
@@ -437,8 +451,6 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                 f = area * u
                 fr[i] = f
                 row_total += f
-                acc += f * phi0[i]
-                acc_s += f * sn[i]
                 w_old = wr[i]
                 rubber = ai < math.inf
                 w_new = beta * w_old + u if rubber else 0.0
@@ -449,7 +461,6 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                 wr[i] = w_new
             if rolling:  # the element on sample `first` leaves the window with its state
                 released += wr[0] * wr[0]
-            row_sums[r, 0] = acc
             row_load[r] = row_total
             total += row_total
         moment = 0.0
@@ -463,13 +474,10 @@ def _roll_areal(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         damped_t[n] = damped
         released_t[n] = released
         stored_t[n] = stored
-        slope_t[n] = acc_s / load
+        _row_eq2(force, phi, o, n_slots, row_sums)
+        slope_t[n] = _sum_rows(row_sums, n_mu) / load
         moment_t[n] = moment / load
         contact_t[n] = in_contact / (n_rows * (rubber_below[last] - rubber_below[first]))
-        if n_mu > 1:  # Eq. 2 for the other mu values, row by row
-            for r in range(n_rows):
-                base = r * n_slots
-                _tangential_sums(force[base:base + n_slots], phi[r], o, row_sums[r])
         _eq4_step(n, o, chunk, n_steps, first_avg, n_slots, force, row_sums, row_load, locked,
                   load, crr_block, locked_block, crr_t, locked_t, crr_row, load_row)
 
@@ -497,7 +505,7 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
     n_steps = crr_t.shape[1]
     target = load / (element * k_e)
     w = np.zeros((n_rows, m if rolling else n_slots))
-    road, slope, rubber_below = _road_tables(z, void, dx)
+    road, rubber_below = _road_tables(z, void)
     with_moment = False
     for i in range(n_slots):
         with_moment |= h_slope[i] != 0.0
@@ -515,10 +523,11 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
     bad = np.zeros(n_slots, dtype=np.uint8)
     rubber = np.zeros(n_slots, dtype=np.uint8)
     force = np.empty(n_rows * n_slots)  # row-major (r n_slots + i), as the Eq. 2 tables
-    row_sums = np.empty((n_rows, n_mu))
+    mu_s = _with_slope_column(mu)  # column n_mu: phi = s, the sums of S_n
+    row_sums = np.empty((n_rows, n_mu + 1))
     row_load = np.empty(n_rows)
-    phi = np.empty((n_rows, n_mu, chunk + n_slots - 1))
-    locked = np.empty((n_rows, n_mu, chunk + n_slots), dtype=np.int64)
+    phi = np.empty((n_rows, n_mu + 1, chunk + n_slots - 1))
+    locked = np.empty((n_rows, n_mu + 1, chunk + n_slots), dtype=np.int64)
     crr_block = np.empty((chunk, n_mu))
     locked_block = np.empty((chunk, n_mu), dtype=np.int64)
     d = delta_start
@@ -528,7 +537,7 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
         o = n % chunk
         if o == 0:
             for r in range(n_rows):
-                _friction_factors(z[r], dx, mu, first, phi[r], locked[r])
+                _friction_factors(z[r], dx, mu_s, first, phi[r], locked[r])
         w_off = first if rolling else 0
         # The free sets to start from: the previous step's, one column along. Contact is
         # where the road stands high, and the road moves one sample per step under the
@@ -568,15 +577,18 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
             wr = w[r, w_off:w_off + n_slots]
             fr = force[r * n_slots:(r + 1) * n_slots]
             wfr, ar, btr, flr, par, pbr = wf[r], alpha[r], beta_d[r], free[r], pa[r], pb[r]
+            row_total = 0.0
             for i in range(n_slots):
                 w_new = wfr[i] + ar[i] + d * btr[i]  # 0 on a void column
                 p = 0.0 if flr[i] != 0 else max(par[i] + d * pbr[i], 0.0)
                 in_contact += p > 0.0
                 fr[i] = element * p
+                row_total += fr[i]
                 dw = w_new - wr[i]
                 damped += dw * dw
                 stored += w_new * w_new
                 wr[i] = w_new
+            row_load[r] = row_total
         shear = 0.0
         for r in range(n_rows - 1):
             wr = w[r, w_off:w_off + n_slots]
@@ -612,7 +624,7 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
                     moment += force[r * n_slots + i] * h_slope[i]
         if rolling:  # the column on sample `first` leaves the window with its states
             released += _quadratic_column(w, first, omega)
-        acc_s = _row_eq2(force, phi, o, n_slots, slope, first, row_sums, row_load)
+        _row_eq2(force, phi, o, n_slots, row_sums)
         total = 0.0
         for r in range(n_rows):
             total += row_load[r]
@@ -621,7 +633,7 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
         damped_t[n] = damped
         released_t[n] = released
         stored_t[n] = stored + shear_ratio * shear
-        slope_t[n] = acc_s / load
+        slope_t[n] = _sum_rows(row_sums, n_mu) / load
         moment_t[n] = moment / load
         contact_t[n] = in_contact / (n_rows * (rubber_below[last] - rubber_below[first]))
         newton_t[n] = iterations
@@ -630,10 +642,6 @@ def _roll_areal_coupled(z, h, h_slope, void, mu, dx, rolling, beta, k_e, gam, el
         tension_t[n] = tension / p_scale if check else math.nan
         penetration_t[n] = penetration / w_scale if check else math.nan
         complementarity_t[n] = complementarity / (p_scale * w_scale) if check else math.nan
-        if n_mu > 1:
-            for r in range(n_rows):
-                base = r * n_slots
-                _tangential_sums(force[base:base + n_slots], phi[r], o, row_sums[r])
         _eq4_step(n, o, chunk, n_steps, first_avg, n_slots, force, row_sums, row_load, locked,
                   load, crr_block, locked_block, crr_t, locked_t, crr_row, load_row)
 
@@ -908,7 +916,8 @@ def roll_areal_reference(z, dx, *, h, h_slope, rubber, mu, rolling, K, C, width,
             released += float(w_new[:, 0] @ omega @ w_new[:, 0])
         out["released"][n] = released
         out["stored"][n] = np.sum(w_new ** 2) + gamma / K * np.sum(np.diff(w_new, axis=0) ** 2)
-        out["slope"][n] = np.sum(force * s) / load
+        # S_n / W summed as Crr_n(0) below (per row / W, then over rows): the same numbers
+        out["slope"][n] = ((force * s).sum(axis=1) / load).sum()
         den = 1.0 - mu[:, None, None] * s[None]
         with np.errstate(divide="ignore", invalid="ignore"):
             tangential = np.where(den > 0.0, force[None] * (s[None] + mu[:, None, None]) / den,
@@ -1073,12 +1082,16 @@ def prepare_areal(z, dx, *, G=0.0, checked=False, window=None, **params) -> Area
     return ArealSetup(line, z, G)
 
 
-def run_areal(setup: ArealSetup, keep_steps=False, engine="kernel",
-              check_lcp=False) -> ArealResult:
+def run_areal(setup: ArealSetup, keep_steps=False, engine="kernel", check_lcp=False,
+              audit=True) -> ArealResult:
     """Run the areal step 2 on a prepared :class:`ArealSetup` and reduce it.
 
     ``engine="numpy"`` runs :func:`roll_areal_reference` instead of the compiled loop.
     ``check_lcp`` (G > 0, kernel) records each step's LCP violations in the steps.
+    ``audit=False`` leaves the energy audit out of the result as
+    :func:`rrm_fast.model.run` does (``crr_dissipation`` None, no dissipated or stored
+    energy in the steps); the areal loops still form its sums, and every other output
+    keeps its bits.
     """
     line = setup.line
     w = line.window
@@ -1092,7 +1105,7 @@ def run_areal(setup: ArealSetup, keep_steps=False, engine="kernel",
             speed=p["speed"], n_steps=setup.n_steps, G=setup.G if setup.n_rows > 1 else 0.0)
     else:
         raise ParameterError(f"engine = {engine!r} is not 'kernel' or 'numpy'.")
-    return _reduce_areal(setup, steps, keep_steps)
+    return _reduce_areal(setup, steps, keep_steps, audit)
 
 
 def areal_steps(setup: ArealSetup, check_lcp=False) -> dict:
@@ -1119,13 +1132,23 @@ def reduce_areal_steps(setup: ArealSetup, steps: dict, keep_steps=False) -> Area
     return _reduce_areal(setup, steps, keep_steps)
 
 
-def _reduce_areal(setup: ArealSetup, steps: dict, keep_steps: bool) -> ArealResult:
-    """MODEL.md "Averaging" over all elements, then the row shares crr_row and load_row."""
+def _reduce_areal(setup: ArealSetup, steps: dict, keep_steps: bool,
+                  audit: bool = True) -> ArealResult:
+    """MODEL.md "Averaging" over all elements, then the row shares crr_row and load_row.
+
+    Without ``audit`` the audit's per-step sums are dropped first, as the 1-D kernel
+    leaves them out (rrm_fast.kernel.AUDIT_KEYS); the other averages are summed apart
+    from them, so they keep their bits.
+    """
     n_rows = setup.n_rows
-    # The energy audit of rrm_fast.model takes the element area l dx of the 1-D model; an
-    # areal element has l dx / n_r, so its sums enter per n_r.
-    for key in ("damped", "released", "stored"):
-        steps[key] = steps[key] / n_rows
+    if audit:
+        # The energy audit of rrm_fast.model takes the element area l dx of the 1-D
+        # model; an areal element has l dx / n_r, so its sums enter per n_r.
+        for key in ("damped", "released", "stored"):
+            steps[key] = steps[key] / n_rows
+    else:
+        steps = {k: v for k, v in steps.items() if k not in AUDIT_KEYS}
+        steps["audited"] = False
     result = _reduce(setup.line, steps, keep_steps)
     n0 = setup.line.n_warm
     load = setup.line.load
@@ -1143,14 +1166,14 @@ def _reduce_areal(setup: ArealSetup, steps: dict, keep_steps: bool) -> ArealResu
 
 
 def compute_areal(z, dx, *, G=0.0, timeseries=False, engine="kernel", check_lcp=False,
-                  **params) -> ArealResult:
+                  audit=True, **params) -> ArealResult:
     """Validate, run and reduce one areal simulation; an :class:`ArealResult`.
 
     The areal counterpart of :func:`rrm_fast.model.compute` (plain numbers, for sweeps);
-    ``check_lcp`` as in :func:`run_areal`.
+    ``check_lcp`` and ``audit`` as in :func:`run_areal`.
     """
     return run_areal(prepare_areal(z, dx, G=G, **params), keep_steps=timeseries,
-                     engine=engine, check_lcp=check_lcp)
+                     engine=engine, check_lcp=check_lcp, audit=audit)
 
 
 def to_dataset_areal(result: ArealResult, params: dict | None = None):
@@ -1171,7 +1194,7 @@ def to_dataset_areal(result: ArealResult, params: dict | None = None):
 
 def simulate_areal(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematics="patch",
                    geometry="deformed", K_static=None, contact_length=None, groove_pitch=None,
-                   groove_width=0.0, G=0.0, timeseries=False):
+                   groove_width=0.0, G=0.0, timeseries=False, audit=True):
     """Roll a tire over an areal road surface: the tread as a grid of elements (areal RRM).
 
     MODEL.md "Areal (3-D) model": n_rows rows of elements, each ``width / n_rows`` wide
@@ -1212,6 +1235,11 @@ def simulate_areal(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematic
         rows of each column; 0 (default) leaves them independent.
     timeseries : bool
         Also return the per-step series of :func:`rrm_fast.simulate`.
+    audit : bool
+        Report the energy audit (``crr_dissipation``, and ``dissipation_t``/``energy_t``
+        with ``timeseries``), as :func:`rrm_fast.simulate`; False leaves those variables
+        out and every other output bit for bit the same (the areal loops form the
+        audit's sums either way, so it is not faster).
 
     Returns
     -------
@@ -1227,9 +1255,11 @@ def simulate_areal(z, dx, *, radius, width, load, speed, K, C, mu_loc, kinematic
     rrm_fast.RRMError
         For any invalid argument, before compiled code runs.
     """
+    if not isinstance(audit, (bool, np.bool_)):  # "no" would be truthy
+        raise ParameterError(f"audit = {audit!r}: give True or False.")
     setup = prepare_areal(z, dx, G=G, radius=radius, width=width, load=load, speed=speed,
                           K=K, C=C, mu_loc=mu_loc, kinematics=kinematics, geometry=geometry,
                           K_static=K_static, contact_length=contact_length,
                           groove_pitch=groove_pitch, groove_width=groove_width)
-    return to_dataset_areal(run_areal(setup, keep_steps=timeseries),
+    return to_dataset_areal(run_areal(setup, keep_steps=timeseries, audit=audit),
                             dict(setup.line.params, G=setup.G))

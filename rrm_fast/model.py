@@ -982,7 +982,8 @@ def simulate(z, dx, *, radius, width, load, speed, K=None, C=None, mu_loc,
                               K=K, C=C, mu_loc=mu_loc, kinematics=kinematics,
                               geometry=geometry, K_static=K_static,
                               contact_length=contact_length, groove_pitch=groove_pitch,
-                              groove_width=groove_width, G=G, timeseries=timeseries)
+                              groove_width=groove_width, G=G, timeseries=timeseries,
+                              audit=audit)
     if check("G", G) != 0.0:
         raise ParameterError(f"G = {G!r} N m-1 couples the rows of an areal surface: give a "
                              "2-D z of shape (n_rows, M), or G=0 for a profile.")

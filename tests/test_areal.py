@@ -290,3 +290,51 @@ def test_a_profile_refuses_shear_on_every_path():
     for checked in (False, True):
         with pytest.raises(rrm_fast.ParameterError, match="couples the rows"):
             prepare(sine_profile(3000), DX, checked=checked, G=1e3, **kw)
+
+
+# --- the energy audit ----------------------------------------------------------------------
+
+@pytest.mark.parametrize("G", [0.0, 1e3])
+@pytest.mark.parametrize("kinematics", ["patch", "rolling"])
+def test_simulate_without_the_audit_leaves_its_variables_out(kinematics, G):
+    """audit=False on an areal z keeps the 1-D contract (MODEL.md "Energy audit")."""
+    rng = np.random.default_rng(4)
+    z = sine_profile(3000) + 1e-4 * rng.standard_normal((3, 3000))
+    kw = rrm_fast.WS_CONE.kwargs(mu_loc=MU, kinematics=kinematics, timeseries=True, G=G)
+    full = rrm_fast.simulate(z, DX, **kw)
+    plain = rrm_fast.simulate(z, DX, audit=False, **kw)
+    gone = {"crr_dissipation", "dissipation_t", "energy_t"}
+    assert gone <= set(full.data_vars)
+    assert set(plain.data_vars) == set(full.data_vars) - gone
+    for name in plain.variables:
+        assert np.array_equal(plain[name], full[name], equal_nan=True), name
+    assert plain.attrs == full.attrs
+    result = compute_areal(z, DX, audit=False, G=G, **rrm_fast.WS_CONE.kwargs())
+    assert result.crr_dissipation is None
+    with pytest.raises(ParameterError, match="audit = 'no'"):
+        simulate_areal(z, DX, audit="no", **rrm_fast.WS_CONE.kwargs())
+
+
+@pytest.mark.parametrize("engine", ["kernel", "numpy"])
+@pytest.mark.parametrize("G", [0.0, 1e3])
+@pytest.mark.parametrize("kinematics", ["patch", "rolling"])
+@pytest.mark.parametrize("geometry", ["deformed", "circle"])
+def test_elastic_dissipation_is_exactly_zero_at_mu_zero(kinematics, geometry, G, engine):
+    """C = 0, mu = 0: crr_dissipation = 0 exactly (MODEL.md, Properties), wherever 0 stands
+    in mu_loc: S_n is summed as Crr_n(0) is."""
+    rng = np.random.default_rng(8)
+    if engine == "numpy":
+        z, dx, kw = small_case(8, 3), 2e-4, small_kwargs(kinematics, geometry, True, C=0.0)
+    else:
+        z, dx = sine_profile() + 1e-4 * rng.standard_normal((3, 4000)), DX
+        kw = rrm_fast.WS_CONE.kwargs(kinematics=kinematics, geometry=geometry, C=0.0)
+    mus = ([0.0, 1e-3], [1e-3, 0.05, 0.0], [0.1, 0.0, 0.2, 0.3, 1e-3])
+    for mu in mus if engine == "kernel" else mus[:2]:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RRMWarning)  # the small window warns
+            res = compute_areal(z, dx, G=G, engine=engine, **dict(kw, mu_loc=mu))
+        assert res.crr_dissipation[mu.index(0.0)] == 0.0, mu
+    if engine == "kernel":  # the case of the report, through the Dataset
+        ds = rrm_fast.WS_CONE.simulate(z, DX, C=0.0, mu_loc=[0, 1e-3], G=G,
+                                       kinematics=kinematics, geometry=geometry)
+        assert ds.crr_dissipation.values[0] == 0.0

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from rrm_fast.errors import ProfileError
+from rrm_fast.errors import ProfileError, RRMWarning
 from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import CleaningOptions, fill_gaps, spike_mask
 from rrm_fast.profiles.profile import CleaningStep, Profile, frozen_mask
@@ -42,14 +42,20 @@ from rrm_fast.profiles.surrogates import SURROGATES
 from rrm_fast.profiles.synth import skew_shape
 
 __all__ = ["ArealProfile", "ArealTexture", "areal_checksum", "load_areal", "stack_lines",
-           "clean_areal", "detrend_plane", "strip", "areal_texture", "synthetic_areal",
-           "tined_surface", "chip_seal_surface", "surrogate_areal", "UNITS"]
+           "clean_areal", "detrend_plane", "strip", "check_strip_width", "areal_texture",
+           "synthetic_areal", "tined_surface", "chip_seal_surface", "surrogate_areal", "UNITS",
+           "STRIP_WIDTH_TOLERANCE"]
 
 #: Length units of files and their size [m].
 UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "nm": 1e-9, "cm": 1e-2}
 
 _NETCDF_SUFFIXES = {".nc", ".nc4", ".netcdf", ".cdf"}
 _KIND = "rrm_fast areal profile"
+
+#: A strip whose extent across travel differs from the tread width by more than this
+#: fraction warns (:func:`check_strip_width`): the areal model lays the strip's rows over
+#: the tread's width, so the road would be squeezed or stretched across travel [1].
+STRIP_WIDTH_TOLERANCE = 0.05
 
 
 def areal_checksum(z: np.ndarray, dx: float, dy: float) -> str:
@@ -175,9 +181,11 @@ class ArealProfile:
         """Every row as a :class:`~rrm_fast.profiles.Profile`."""
         return [self.row(r) for r in range(self.n_rows)]
 
-    def strip(self, n_rows, *, y_range=None, width=None, centre=None, method="linear"):
+    def strip(self, n_rows, *, y_range=None, width=None, centre=None, method="linear",
+              tread_width=None):
         """The strip under a tire, resampled to ``n_rows`` lines (see :func:`strip`)."""
-        return strip(self, n_rows, y_range=y_range, width=width, centre=centre, method=method)
+        return strip(self, n_rows, y_range=y_range, width=width, centre=centre, method=method,
+                     tread_width=tread_width)
 
     def __repr__(self) -> str:
         return (f"ArealProfile(name={self.name!r}, rows={self.n_rows}, samples={self.n_samples}, "
@@ -352,11 +360,13 @@ def load_areal(path, options: CleaningOptions | None = None, *, fmt=None, units=
         A file SurfaceTopography reads (x3p, sdf, opd, sur, di, ...; its own reader is
         used, units from the file), a 2-D ``.npy`` array of heights (rows across travel,
         in ``units``; ``dx`` and ``dy`` required), or a NetCDF file written by
-        :meth:`ArealProfile.to_netcdf` (returned as stored: already clean).
+        :meth:`ArealProfile.to_netcdf` (returned as stored: already clean). A NetCDF
+        file without that method's marker (e.g. SurfaceTopography's own NetCDF) is read
+        through SurfaceTopography, as with ``fmt="surfacetopography"``.
     options : CleaningOptions, optional
         The cleaning (:func:`clean_areal`); default ``CleaningOptions()``.
     fmt : {"npy", "netcdf", "surfacetopography"}, optional
-        Guessed from the suffix when None.
+        Guessed from the suffix when None; ``netcdf`` is this package's NetCDF only.
     units : str
         Height unit of a ``.npy`` file (``m``, ``mm``, ``um``, ``nm``, ``cm``).
     dx, dy : float, optional
@@ -377,13 +387,24 @@ def load_areal(path, options: CleaningOptions | None = None, *, fmt=None, units=
     label = str(path)
     if not path.is_file():
         raise ProfileError(f"{label}: no such file; check the path.")
-    if fmt is None:
+    guessed = fmt is None
+    if guessed:
         suffix = path.suffix.lower()
         fmt = "npy" if suffix == ".npy" else "netcdf" if suffix in _NETCDF_SUFFIXES else "surfacetopography"
     if travel not in ("x", "y"):
         raise ProfileError(f"travel = {travel!r} must be 'x' or 'y' (the file axis of travel).")
+    foreign_netcdf = False
     if fmt == "netcdf":
-        return _read_netcdf(path, name)
+        surface = _read_netcdf(path, name)
+        if surface is not None:
+            return surface
+        if not guessed:
+            raise ProfileError(
+                f"{label}: not a surface written by ArealProfile.to_netcdf (it lacks the "
+                f"attribute rrm_fast_kind = {_KIND!r}); for another program's NetCDF, e.g. "
+                f"SurfaceTopography's, {naming.use('fmt', 'surfacetopography')}.")
+        # someone else's NetCDF (SurfaceTopography writes one): its reader, as fmt= says
+        fmt, foreign_netcdf = "surfacetopography", True
     if fmt == "npy":
         try:
             z = np.load(path, allow_pickle=False)
@@ -399,7 +420,17 @@ def load_areal(path, options: CleaningOptions | None = None, *, fmt=None, units=
             z, dx, dy = z.T, dy, dx
         source = f"{os.path.abspath(path)} (npy, {units})"
     elif fmt == "surfacetopography":
-        z, dx, dy = _read_surfacetopography(path, label)
+        try:
+            z, dx, dy = _read_surfacetopography(path, label)
+        except ProfileError as exc:
+            if not foreign_netcdf:
+                raise
+            reason = str(exc).removeprefix(f"{label}: ")
+            raise ProfileError(
+                f"{label}: a NetCDF file not written by ArealProfile.to_netcdf (no attribute "
+                f"rrm_fast_kind = {_KIND!r}), so it was read as "
+                f"{naming.setting('fmt', 'surfacetopography')}, and that failed: {reason}"
+            ) from None
         if travel == "y":
             z, dx, dy = z.T, dy, dx
         source = f"{os.path.abspath(path)} (SurfaceTopography)"
@@ -431,21 +462,28 @@ def _read_surfacetopography(path, label):
 
 
 def _read_netcdf(path, name):
+    """The surface :meth:`ArealProfile.to_netcdf` wrote to ``path``; None for a NetCDF file
+    without its marker (another program's: :func:`load_areal` tries SurfaceTopography)."""
     label = str(path)
     import xarray as xr
 
     try:
         with xr.open_dataset(path, engine="netcdf4") as ds:
             if ds.attrs.get("rrm_fast_kind") != _KIND or "z" not in ds.variables:
-                raise ProfileError(f"{label}: not a surface written by ArealProfile.to_netcdf "
-                                   "(a 1-D profile is read by load_profile).")
+                if "z" in ds.variables and ds["z"].ndim == 1:  # Profile.to_netcdf's line
+                    raise ProfileError(f"{label}: not a surface written by "
+                                       "ArealProfile.to_netcdf (a 1-D profile is read by "
+                                       "load_profile).")
+                return None
             z = np.asarray(ds["z"].values, dtype=np.float64)
             drop = ds["dropout"].values.astype(bool) if "dropout" in ds.variables else None
             attrs = dict(ds.attrs)
     except ProfileError:
         raise
     except Exception as exc:
-        raise ProfileError(f"{label}: cannot read as NetCDF ({exc}).") from None
+        raise ProfileError(f"{label}: cannot read as NetCDF ({exc}); for a file of another "
+                           f"format under this suffix, give {naming.arg('fmt')} (npy or "
+                           "surfacetopography).") from None
     return ArealProfile(z=z, dx=float(attrs["dx"]), dy=float(attrs["dy"]),
                         name=name if name is not None else str(attrs.get("name", path.stem)),
                         source=str(attrs.get("source", "")) or f"{os.path.abspath(path)} (netcdf)",
@@ -507,7 +545,7 @@ def stack_lines(paths, dy, options: CleaningOptions | None = None, *, name="stac
 # --- the strip under the tire --------------------------------------------------------------
 
 def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=None,
-          method="linear") -> ArealProfile:
+          method="linear", tread_width=None) -> ArealProfile:
     """The lines under the tread rows: ``n_rows`` rows across the strip, at their centres.
 
     The strip is ``y_range`` = (y0, y1) [m], or ``width`` [m] (the tire width) about
@@ -517,6 +555,11 @@ def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=Non
     from it (a row centre beyond the outer line takes that line). Tread row r
     sees the road line at y0 + (r + 1/2) (y1 - y0) / n_rows, interpolated across the
     measured rows (``linear``) or taken from the nearest (``nearest``).
+
+    ``tread_width`` [m], the width of the tire the strip is for, checks the strip against
+    it (:func:`check_strip_width`): the areal model lays the rows side by side over the
+    tread, so a strip more than :data:`STRIP_WIDTH_TOLERANCE` wider or narrower than the
+    tread warns (RRMWarning) that its road would be squeezed or stretched.
 
     Returns
     -------
@@ -562,9 +605,61 @@ def strip(profile: ArealProfile, n_rows, *, y_range=None, width=None, centre=Non
         raise ProfileError(f"method = {method!r} must be 'linear' or 'nearest'.")
     step = CleaningStep("strip", int(z.size), f"{n_rows} rows at the centres of {y0:.6g}..{y1:.6g} m "
                                               f"({method} across the measured rows)")
-    return ArealProfile(z=z, dx=profile.dx, dy=(y1 - y0) / n_rows, name=profile.name,
-                        source=f"strip {y0:.6g}..{y1:.6g} m of {profile.name}: {profile.source}",
-                        report=profile.report + (step,), measured_dx=profile.measured_dx)
+    out = ArealProfile(z=z, dx=profile.dx, dy=(y1 - y0) / n_rows, name=profile.name,
+                       source=f"strip {y0:.6g}..{y1:.6g} m of {profile.name}: {profile.source}",
+                       report=profile.report + (step,), measured_dx=profile.measured_dx)
+    if tread_width is not None:
+        check_strip_width(out, tread_width, surface=profile, centre=0.5 * (y0 + y1),
+                          stacklevel=3)
+    return out
+
+
+def check_strip_width(strip_profile: ArealProfile, tread_width, *, surface=None, centre=None,
+                      label=None, stacklevel=2) -> bool:
+    """Warn (RRMWarning) when a strip does not span the tread it is rolled under.
+
+    The areal model makes each of the strip's rows ``tread_width / n_rows`` wide, so a
+    strip whose extent across travel (n_rows dy) differs from ``tread_width`` [m] by more
+    than :data:`STRIP_WIDTH_TOLERANCE` has its road squeezed into (or stretched over) the
+    tread. The message names a strip that fits: a ``y_range`` as wide as the tread about
+    ``centre`` [m] inside ``surface`` (the ArealProfile it was cut from), when given.
+    Returns whether it warned.
+    """
+    breadth = strip_profile.breadth
+    try:
+        width = math.nan if isinstance(tread_width, bool) else float(tread_width)
+    except (TypeError, ValueError):
+        width = math.nan
+    if not (math.isfinite(width) and width > 0):
+        raise ProfileError(f"tread_width = {tread_width!r} must be the tire's width, a "
+                           "positive length [m].")
+    tread_width = width
+    off = (breadth - tread_width) / tread_width
+    if not abs(off) > STRIP_WIDTH_TOLERANCE:
+        return False
+    n = strip_profile.n_rows
+    if surface is not None:
+        lo = surface.y[0] - 0.5 * surface.dy  # each measured line stands for dy about it
+        hi = surface.y[-1] + 0.5 * surface.dy
+        if tread_width <= (hi - lo) * (1.0 + 1e-9):
+            c = 0.5 * (lo + hi) if centre is None else float(centre)
+            y0 = min(max(c - 0.5 * tread_width, lo), hi - tread_width)
+            cut = (float(f"{y0:.6g}"), float(f"{y0 + tread_width:.6g}"))
+            fix = (f"Cut the strip to the tread: {naming.use('y_range', cut)} (or model the "
+                   f"tire the strip fits, {breadth * 1e3:.4g} mm wide).")
+        else:
+            fix = (f"The surface is only {(hi - lo) * 1e3:.4g} mm wide: measure a wider one, "
+                   "or model a tire that fits it.")
+    else:
+        fix = f"Cut the strip to the tread ({tread_width * 1e3:.4g} mm wide)."
+    warnings.warn(RRMWarning(
+        f"{label or strip_profile.name}: the strip under the tire spans "
+        f"{breadth * 1e3:.4g} mm across travel, {abs(off) * 100:.0f} % "
+        f"{'more' if off > 0 else 'less'} than the {tread_width * 1e3:.4g} mm tread: its "
+        f"{n} rows of {breadth / n * 1e3:.3g} mm of road are each laid under "
+        f"{tread_width / n * 1e3:.3g} mm of tread, {'squeezing' if off > 0 else 'stretching'} "
+        f"the road across travel. {fix}"), stacklevel=stacklevel)
+    return True
 
 
 def _widest_strip(y, dy, n_rows) -> str:

@@ -6,14 +6,14 @@ import math
 import numpy as np
 import pytest
 
-from rrm_fast import ProfileError
+from rrm_fast import ProfileError, RRMWarning
 from rrm_fast.profiles import Profile
 from rrm_fast.profiles.areal import (ArealProfile, areal_texture, chip_seal_surface,
                                      clean_areal, detrend_plane, load_areal, stack_lines,
                                      strip, surrogate_areal, synthetic_areal, tined_surface)
 from rrm_fast.profiles.texture import mean_profile_depth
 
-from helpers import raises
+from helpers import raises, warns
 
 DX, DY = 1e-4, 5e-4
 
@@ -100,6 +100,41 @@ def test_surfacetopography_formats(tmp_path, writer):
     np.testing.assert_allclose(p.z, z_um.T * 1e-6, rtol=1e-12, atol=1e-18)
 
 
+def test_a_surfacetopography_netcdf_is_read_by_its_reader(tmp_path):
+    """A .nc file without ArealProfile.to_netcdf's marker goes to SurfaceTopography's
+    reader (and is cleaned as any measured surface); fmt="netcdf" names the way out."""
+    Topography = pytest.importorskip("SurfaceTopography").Topography
+    from rrm_fast.profiles import naming
+
+    nx, ny = 300, 7
+    z_um = bumpy(ny, nx).T * 1e6  # [x, y], micrometres
+    topo = Topography(z_um, (nx * 2.0, ny * 10.0), unit="um", periodic=False)
+    path = tmp_path / "scan.nc"
+    topo.to_netcdf(str(path))
+    p = load_areal(path, detrend=False, despike=False)
+    ref = load_areal(path, fmt="surfacetopography", detrend=False, despike=False)
+    assert np.array_equal(p.z, ref.z) and (p.dx, p.dy) == (ref.dx, ref.dy)
+    np.testing.assert_allclose(p.z, z_um.T * 1e-6, rtol=1e-12, atol=1e-18)
+    assert p.name == "scan" and p.source.endswith("(SurfaceTopography)")
+    assert [s.name for s in load_areal(path, despike=False).report][-1] == "detrend"
+    with raises(ProfileError, match="not a surface written by ArealProfile.to_netcdf .* "
+                                    "pass fmt='surfacetopography'"):
+        load_areal(path, fmt="netcdf")
+    with naming.interface("config"), raises(ProfileError, match="set fmt: surfacetopography"):
+        load_areal(path, fmt="netcdf")
+    # a NetCDF file that neither reads: both attempts named
+    import xarray as xr
+
+    xr.Dataset({"a": (("p", "q"), np.zeros((3, 4)))}).to_netcdf(tmp_path / "other.nc")
+    with raises(ProfileError, match="not written by ArealProfile.to_netcdf .* read as "
+                                    "fmt='surfacetopography', and that failed: "
+                                    "SurfaceTopography cannot read it"):
+        load_areal(tmp_path / "other.nc")
+    (tmp_path / "text.nc").write_text("not NetCDF at all")
+    with raises(ProfileError, match="cannot read as NetCDF .* give fmt= "):
+        load_areal(tmp_path / "text.nc")
+
+
 def test_stack_of_laser_lines(tmp_path):
     z = bumpy(4, 900)
     x = np.arange(900) * DX
@@ -181,6 +216,36 @@ def test_strip_rows_at_the_tread_row_centres():
         p.strip(4, width=0.02)
     with raises(ProfileError, match="n_rows = 0"):
         p.strip(0)
+
+
+def test_strip_checks_the_tread_width_it_is_for():
+    """tread_width: a strip more than STRIP_WIDTH_TOLERANCE off the tread warns, naming a
+    y_range that fits; one that fits (within 5 %) is quiet."""
+    import warnings
+
+    from rrm_fast.profiles import naming
+    from rrm_fast.profiles.areal import STRIP_WIDTH_TOLERANCE, check_strip_width
+
+    p = ArealProfile(z=bumpy(n_rows=70, n=300), dx=DX, dy=1e-3)  # 70 mm: y -0.5..69.5 mm
+    with warns(RRMWarning, r"surface: the strip under the tire spans 70 mm across travel, "
+                           r"17 % more than the 60 mm tread: its 16 rows of 4.38 mm of road "
+                           r"are each laid under 3.75 mm of tread, squeezing .* pass "
+                           r"y_range=\(0.0045, 0.0645\)"):
+        p.strip(16, tread_width=0.06)
+    with naming.interface("config"), warns(RRMWarning, r"set y_range: \[0.0045, 0.0645\]"):
+        strip(p, 16, tread_width=0.06)
+    with warns(RRMWarning, r"12 % less than the 80 mm tread.*stretching.*The surface is only "
+                           r"70 mm wide"):
+        strip(p, 16, tread_width=0.08)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        strip(p, 16, width=0.06, tread_width=0.06)
+        strip(p, 16, y_range=(0.0045, 0.0645), tread_width=0.06)
+        strip(p, 16, y_range=(0.0, 0.0625), tread_width=0.06)  # 4 % wider: within tolerance
+        assert STRIP_WIDTH_TOLERANCE == 0.05
+        assert not check_strip_width(strip(p, 4, width=0.0615), 0.06)
+    with raises(ProfileError, match="tread_width = -0.06 must be the tire's width"):
+        strip(p, 16, tread_width=-0.06)
 
 
 # --- texture on planted surfaces -------------------------------------------------------------

@@ -10,12 +10,12 @@ import xarray as xr
 
 import rrm_fast.sweep as sweep
 from rrm_fast.areal import simulate_areal
-from rrm_fast.errors import ConfigError, ProfileError, RRMError
+from rrm_fast.errors import ConfigError, ProfileError, RRMError, RRMWarning
 from rrm_fast.model import plan_cell
 from rrm_fast.sweep.grid import COUPLED_COST, build_grid, estimate_costs, resolve_profiles
 
 from conftest import WS, profiles_config as config
-from helpers import assert_in, raises
+from helpers import assert_in, raises, warns
 
 DX = 1.0e-4
 N = 1000  # 0.1 m
@@ -136,10 +136,48 @@ def test_y_range_and_lines_entries(tmp_path):
                    delimiter=",", header="x_m,z_m", comments="", fmt="%.18e")
     stack = {"name": "stack", "lines": str(lines / "*.csv"), "dy": 0.02}
     half = generated("half", rows=None, y_range=["0 mm", "30 mm"])  # 2 of the 4 rows
-    ds = sweep.run(config(tmp_path, [stack, half]))
+    with warns(RRMWarning, r"profiles\[1\] \(half, width 0.06 m\): the strip under the tire "
+                           r"spans 30 mm across travel, 50 % less than the 60 mm tread"):
+        ds = sweep.run(config(tmp_path, [stack, half]))
     np.testing.assert_array_equal(ds.n_rows, [3, 2])
     assert (ds.status == 0).all()
     np.testing.assert_allclose(ds.crr_row.sum("row"), ds.crr, rtol=1e-12, atol=1e-15)
+
+
+def strip_warnings(tmp_path, profiles, **changes):
+    """The strip-width warnings of resolving ``profiles`` (RRMWarning texts)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        resolve_profiles(sweep.load_config(config(tmp_path, profiles, **changes)))
+    return [str(w.message) for w in caught
+            if issubclass(w.category, RRMWarning) and "across travel" in str(w.message)]
+
+
+def test_a_strip_that_does_not_span_the_tread_warns(tmp_path):
+    """A 70 mm scan under the 60 mm WS tire would be squeezed into the tread: a warning
+    naming the entry, both widths and the y_range that fits; a fitting strip is quiet."""
+    wide = generated("wide", rows=None)
+    wide["generate"].update(breadth=0.07, dy=0.0175)  # 4 rows, 70 mm: y -8.75..61.25 mm
+    (msg,) = strip_warnings(tmp_path, [wide])
+    assert_in(msg, "profiles[0] (wide, width 0.06 m): the strip under the tire spans 70 mm "
+              "across travel, 17 % more than the 60 mm tread",
+              "squeezing the road across travel. Cut the strip to the tread: set y_range: "
+              "[-0.00375, 0.05625]")
+    # the y_range it names fits (within STRIP_WIDTH_TOLERANCE), as does the 60 mm default
+    assert strip_warnings(tmp_path, [dict(wide, y_range=[-0.00375, 0.05625])]) == []
+    assert strip_warnings(tmp_path, [generated()]) == []
+    assert strip_warnings(tmp_path, [dict(generated(), y_range=[-0.0075, 0.0545])]) == []
+    # a tire wider than the surface: no strip fits
+    (msg,) = strip_warnings(tmp_path, [generated()], tire=dict(WS, width=0.08))
+    assert_in(msg, "25 % less than the 80 mm tread", "The surface is only 60 mm wide")
+    # every width of an axis is checked, each warning once
+    msgs = strip_warnings(tmp_path, [generated()], sweep={"width": [0.05, 0.06, 0.061]})
+    assert len(msgs) == 1 and "width 0.05 m" in msgs[0], msgs
+    msgs = strip_warnings(tmp_path, [generated()], points=[{"width": 0.06}, {"width": 0.07}])
+    assert len(msgs) == 1 and "width 0.07 m" in msgs[0], msgs
+    # a 1-D profile has no strip to check
+    assert strip_warnings(tmp_path, [{"surrogate": "E1", "length": 0.1, "dx": 1e-4}],
+                          tire=dict(WS, width=0.2)) == []
 
 
 def test_a_dry_run_counts_the_rows(tmp_path):
