@@ -106,7 +106,7 @@ PARAMETERS: dict[str, Parameter] = dict([
     _p("groove_width", "G", "m", "tread groove width", "tread", "Step 2 (tread)",
        bound=">=0", default=0.0, example="1e-3", max=10.0),
     # areal model only (rrm_fast.areal): 0 for a 1-D profile
-    _p("G", "G_s", "N m-1", "transverse shear stiffness of the tread layer (Pasternak)",
+    _p("G", "G_s", "N m-1", "tread shear stiffness across rows (Pasternak)",
        "rubber", "Areal (3-D) model", bound=">=0", default=0.0, example="1e4"),
     # needs a shift law (wlf or arrhenius); None: the rubber at its reference state
     _p("temperature", "T", "K", "rubber temperature", "rubber",

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import MissingDependencyError, ParameterError
+from .params import PARAMETERS
 
 __all__ = ["Rubber", "WLF", "Arrhenius", "layer_stiffness", "check_prony", "shift_factor",
            "RUBBERS", "WS_KV", "GENERIC_TREAD"]
@@ -380,7 +381,7 @@ class Rubber:
 # The columns of a Prony table: symbol, the names it goes by (lower case), SI unit, what it
 # is and units that convert to it, for messages.
 _TABLE_COLUMNS = (
-    ("K_i", ("k_i", "k"), "N m-3", "layer stiffness", "MN m-3, N/mm^3"),
+    ("K_i", ("k_i", "k"), PARAMETERS["K"].unit, "layer stiffness", "MN m-3, N/mm^3"),
     ("tau_i", ("tau_i", "tau"), "s", "time", "ms, us"),
 )
 # A header field: a name, then optionally a unit in brackets or parentheses.
@@ -478,7 +479,7 @@ def _unit_size(unit, si):
     """
     from .params import pint_unit, quantity
 
-    try:  # "N m-3" is UDUNITS; pint reads it as N m - 3
+    try:  # the registry's units are UDUNITS (N m-3); pint would read N m - 3
         size = quantity(f"1 {pint_unit(unit)}", si, unit, unit)
     except ParameterError:
         size = quantity(f"1 {unit}", si, unit, unit)

@@ -22,24 +22,50 @@ REPO = Path(__file__).resolve().parents[1]
 def quick_or_full(description: str, here: Path, writes: str, argv=None):
     """The command line of a study with a smoke mode: ``--quick`` and ``--outdir``.
 
-    Returns ``(quick, out, figures, work)``: the output folder (default ``here``), its
-    ``figures/`` and ``work/`` (created). A quick run's short profiles make missing error
-    bars expected, so its RRMWarnings are silenced.
+    Returns ``(quick, out, figures, work)``: the output folder, its ``figures/`` and
+    ``work/`` (created). The output folder is ``--outdir``, else ``here`` for a full run
+    and ``here/work/quick`` for a quick one: a smoke run's numbers are not the study's,
+    so they never replace its tracked results (``work/`` is not tracked; the script says
+    where it writes). A quick run's short profiles make missing error bars expected, so
+    its RRMWarnings are silenced.
     """
     import rrm_fast
 
     parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--quick", action="store_true",
-                        help="a smoke run: small profiles and grid (numbers not a study)")
-    parser.add_argument("--outdir", type=Path, default=here,
-                        help=f"where {writes}, figures/ and work/ go (default: here)")
+                        help="a smoke run: small profiles and grid (numbers not a study); "
+                             f"writes to {_shown(quick_dir(here))}/ unless --outdir is given")
+    parser.add_argument("--outdir", type=Path, default=None,
+                        help=f"where {writes}, figures/ and work/ go (default: here, or "
+                             f"{_shown(quick_dir(here))}/ with --quick)")
     args = parser.parse_args(argv)
-    out = args.outdir.resolve()
+    if args.outdir is not None:
+        out = args.outdir.resolve()
+    elif args.quick:
+        out = quick_dir(here)
+        print(f"quick run: writing {writes} and figures/ to {_shown(out)}/ (not tracked; "
+              "--outdir DIR to choose), not over the study's results", flush=True)
+    else:
+        out = here
     work = out / "work"
     work.mkdir(parents=True, exist_ok=True)
     if args.quick:
         warnings.simplefilter("ignore", rrm_fast.RRMWarning)
     return args.quick, out, out / "figures", work
+
+
+def quick_dir(here: Path) -> Path:
+    """Where a quick run of the study in ``here`` writes by default: ``here/work/quick``
+    (``sweeps/.gitignore`` keeps every ``work/`` out of git)."""
+    return Path(here).resolve() / "work" / "quick"
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the repository when it is inside it."""
+    try:
+        return str(Path(path).resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def provenance(config_path: Path, started: float) -> str:

@@ -40,6 +40,24 @@ def test_metadata_takes_units_and_long_names_from_the_registry(name):
     assert metadata.VARIABLES[name] == (p.unit or "", p.long_name)
 
 
+def test_every_long_name_fits_a_plot_label(sine, ws):
+    """A plot labels its axis 'long_name [units]' (xarray's .plot()): 50 characters at
+    most, the detail in the ``description`` attribute."""
+    import rrm_fast
+
+    assert metadata.LONG_NAME_MAX == 50
+    too_long = {k: len(v[1]) for k, v in metadata.VARIABLES.items()
+                if len(v[1]) > metadata.LONG_NAME_MAX}
+    assert not too_long
+    assert set(metadata.DESCRIPTIONS) <= set(metadata.VARIABLES)
+    ds = rrm_fast.simulate(sine, DX, timeseries=True, **ws)
+    for name, var in ds.variables.items():
+        assert len(var.attrs.get("long_name", "")) <= metadata.LONG_NAME_MAX, name
+        if name in metadata.DESCRIPTIONS:
+            assert var.attrs["description"] == metadata.DESCRIPTIONS[name]
+    assert "Eq. 4" in ds.crr.attrs["description"]  # what the short long_name leaves out
+
+
 @pytest.mark.parametrize("name", NUMERIC)
 def test_units_are_udunits_that_pint_reads(name):
     unit = PARAMETERS[name].unit

@@ -8,7 +8,7 @@ import pytest
 import rrm_fast
 from rrm_fast import ParameterError, ProfileError, RRMError, RRMWarning, simulate
 
-from helpers import raises, warns
+from helpers import assert_search, raises, warns
 from model_cases import DX
 
 
@@ -126,6 +126,19 @@ def test_implausible_inputs_warn(ws, sine):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         simulate(sine, DX, **dict(ws, mu_loc=1e-3))
+
+
+def test_crr_above_one_warns(ws, sine):
+    """Plausible heights (3 mm, slope < 5) under a heavily damped tread: Crr = 1.7, which
+    no tire has; simulate still returns it (status ok) and warns on the Crr alone."""
+    with pytest.warns(RRMWarning) as record:
+        ds = simulate(sine * 15, DX, **dict(ws, C=1e5, mu_loc=1e-3))
+    crr = float(ds.crr[0])
+    assert crr > rrm_fast.model.PLAUSIBLE_CRR and int(ds.status[0]) == 0
+    messages = [str(w.message) for w in record if issubclass(w.category, RRMWarning)]
+    assert len(messages) == 1, messages  # not the heights' warning
+    assert_search(rf"^\|Crr\| = {crr:.3g} is above 1, beyond any measured tire: check the "
+                  r"units of z, dx and the rubber", messages[0])
 
 
 @pytest.mark.parametrize("bad", ["no", 1, None])

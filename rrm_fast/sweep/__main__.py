@@ -11,8 +11,10 @@ command to resume. Every fault is one paragraph on stderr, never a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import textwrap
+import warnings
 
 EPILOG = """\
 schedulers:
@@ -97,8 +99,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="do not store the cleaned heights z(profile, sample) in the "
                              "file (smaller file; cells can then not be redrawn from it)")
     parser.add_argument("--quiet", "-q", action="store_true",
-                        help="no progress bar and no messages; errors and failed cells "
-                             "are still reported")
+                        help="no progress bar and no messages; errors, warnings (e.g. a "
+                             "cleaning step that touched many samples; python -W ignore "
+                             "silences them) and failed cells are still reported")
     parser.add_argument("--version", action="version",
                         version=f"rrm_fast {__version__} (python -m rrm_fast.sweep)")
     return parser
@@ -125,8 +128,35 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from rrm_fast.profiles import naming
 
-    with naming.interface("cli"):  # messages name flags (a config's, its YAML keys)
+    # messages name flags (a config's, its YAML keys); warnings print as paragraphs
+    with naming.interface("cli"), _warnings_as_paragraphs():
         return _main(args)
+
+
+@contextlib.contextmanager
+def _warnings_as_paragraphs():
+    """Print each warning shown in the block as one ``warning: ...`` paragraph on stderr.
+
+    Python's default shows a warning with the file, line and source line that raised it,
+    which tells a user of the command line nothing. The filters still decide what is
+    shown (``python -W ignore -m rrm_fast.sweep`` silences them). Above a progress bar,
+    if one is drawn, as the run's other messages.
+    """
+    from rrm_fast.errors import RRMWarning
+
+    def show(message, category, filename, lineno, file=None, line=None):
+        text = (str(message) if issubclass(category, RRMWarning)
+                else f"{category.__name__}: {message}")
+        msg = _paragraph(f"warning: {text}")
+        tqdm = sys.modules.get("tqdm")
+        if tqdm is not None and hasattr(tqdm, "tqdm"):
+            tqdm.tqdm.write(msg, file=sys.stderr)
+        else:
+            print(msg, file=sys.stderr, flush=True)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        yield
 
 
 def _main(args) -> int:

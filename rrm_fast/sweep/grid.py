@@ -330,7 +330,9 @@ def areal_strip(config, entry, where):
     The surface is read (``surface``: :func:`~rrm_fast.profiles.load_areal`), stacked
     (``lines``: :func:`~rrm_fast.profiles.stack_lines`, files sorted by path) or generated
     (``generate``), then cut to ``y_range`` and resampled to ``rows`` tread rows
-    (:func:`~rrm_fast.profiles.strip`; default: the surface's rows over the strip).
+    (:func:`~rrm_fast.profiles.strip`; default: the surface's rows over the strip). A
+    strip that does not span the tread of every tire width the grid takes warns
+    (RRMWarning, :func:`~rrm_fast.profiles.areal.check_strip_width`).
     """
     from rrm_fast.model import MAX_PROFILE_SAMPLES
     from rrm_fast.profiles import areal
@@ -379,9 +381,26 @@ def areal_strip(config, entry, where):
             f"{MAX_PROFILE_SAMPLES:,}: use fewer rows, a shorter surface (x_range) or a "
             "coarser dx.")
     try:
-        return surface.strip(rows, y_range=entry.y_range)
+        out = surface.strip(rows, y_range=entry.y_range)
     except ProfileError as exc:
         raise ProfileError(f"{where} (y_range, rows): {exc}") from None
+    # The areal model lays the rows over the tread: a strip wider or narrower than the tire
+    # would be squeezed or stretched into it (one warning per tire width that differs).
+    centre = None if entry.y_range is None else 0.5 * (entry.y_range[0] + entry.y_range[1])
+    for width in _tire_widths(config):
+        areal.check_strip_width(out, width, surface=surface, centre=centre,
+                                label=f"{where} ({out.name}, width {width:g} m)", stacklevel=3)
+    return out
+
+
+def _tire_widths(config) -> list:
+    """The distinct tire widths [m] the cells of ``config`` take: fixed, swept or points."""
+    values = []
+    for source in (config.fixed(), config.axes(), config.points_table() or {}):
+        value = source.get("width")
+        if value is not None:
+            values.extend(np.atleast_1d(np.asarray(value, dtype=float)).tolist())
+    return sorted(set(values))
 
 
 def build_grid(config, profiles) -> Grid:
@@ -754,14 +773,15 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
         ``crr_moment``, ``contact_fraction``, ``delta_mean``, ``half_slots``, ``n_avg``,
         ``crr_row`` (cell, row, mu_loc) and ``load_row`` (cell, row) [N] (a line: one row,
         crr and its mean load), ``error`` (``"Class: message"``, empty when the cell ran) and ``error_type`` (the
-        class name) over cells; ``warning`` (text of the
-        first RRMWarning per cell); ``seconds`` (compute time of the task [s]),
+        class name) over cells; ``warning`` (every distinct warning of the cell, in
+        the order raised, joined with "; "; empty if none); ``seconds`` (compute time
+        of the task [s]),
         ``started``, ``finished`` (wall clock [s]) and ``worker`` (host:pid), from which
         the client measures the scheduling gaps between a worker's tasks. With
         ``self_heating`` also ``tread_temperature`` [K], ``self_heating_power`` [W],
         ``self_heating_residual`` [K], ``self_heating_iterations`` and
         ``self_heating_converged`` over cells; a balance that did not converge is the
-        cell's ``warning``, before any other.
+        first of the cell's ``warning``.
         A cell that raises has status failed (2), NaN floats, -1 integers.
     """
     import os
@@ -790,7 +810,8 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
     if heat is not None:
         out.update({k: np.full(n, np.nan) for k in HEATING_FLOATS})
         out.update({k: np.full(n, -1, dtype=np.int64) for k in HEATING_INTS})
-    errors, kinds, warns = [""] * n, [""] * n, [""] * n
+    errors, kinds = [""] * n, [""] * n
+    warns = [[] for _ in range(n)]  # each cell's distinct warnings, in order
 
     def failed(i, exc):  # any failure is the cell's, recorded, never fatal
         err = CellError.of(exc)
@@ -823,8 +844,7 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
                 setup = prepare_cell(z, dx, params, windows.get(key))
                 windows[key] = (setup.line if areal else setup).window
             setups[i] = setup
-            if caught:
-                warns[i] = str(caught[0].message)
+            _keep_warnings(warns[i], caught)
         except Exception as exc:
             failed(i, exc)
     # cells that share a window, kinematics, tread and mu list step together as the lanes
@@ -847,15 +867,14 @@ def compute_cells(z, dx, params_list, cells, self_heating=None, audit=True) -> d
                 with _WARNINGS, warnings.catch_warnings(record=True) as caught:
                     warnings.simplefilter("always")
                     r = (reduce_areal_steps if areal else reduce_steps)(setups[i], st)
-                if caught and not warns[i]:
-                    warns[i] = str(caught[0].message)
+                _keep_warnings(warns[i], caught)
             except Exception as exc:
                 failed(i, exc)
                 continue
             record(i, r)
     out["error"] = np.array(errors, dtype=str)
     out["error_type"] = np.array(kinds, dtype=str)
-    out["warning"] = np.array(warns, dtype=str)
+    out["warning"] = np.array(["; ".join(w) for w in warns], dtype=str)
     out["cells"] = np.asarray(cells, dtype=np.int64)
     out["seconds"] = np.array(time.perf_counter() - t0)
     out["started"], out["finished"] = np.array(started), np.array(time.time())
@@ -905,11 +924,17 @@ def _heat_cell(z, dx, params, heat, windows, i, out, record, failed, warns):
     out["self_heating_residual"][i] = balance.residual
     out["self_heating_iterations"][i] = balance.iterations
     out["self_heating_converged"][i] = int(balance.converged)
-    messages = [str(w.message) for w in caught]
     if not balance.converged:  # what matters most about this cell comes first
-        messages.insert(0, not_converged_message(balance, heat))
-    if messages:
-        warns[i] = messages[0]
+        warns[i].append(not_converged_message(balance, heat))
+    _keep_warnings(warns[i], caught)
+
+
+def _keep_warnings(kept, caught):
+    """Append to ``kept`` the text of each warning in ``caught`` it does not hold yet."""
+    for w in caught:
+        text = str(w.message)
+        if text not in kept:
+            kept.append(text)
 
 
 def profile_length_check(grid: Grid, invalid: Rejected) -> None:

@@ -740,7 +740,8 @@ def _versions() -> str:
     return "; ".join(out)
 
 
-TEXTURE = ("mpd", "etd", "rsk", "rms_slope", "mpd_spacing")
+# per profile; Rq, Rsk, Rku and the RMS slope need no ISO segment: kept when MPD is NaN
+TEXTURE = ("mpd", "etd", "rq", "rsk", "rku", "rms_slope", "mpd_spacing")
 
 
 def _texture(sp) -> dict:
@@ -773,17 +774,14 @@ def _line_texture(profile, sp) -> dict:
             t = texture_measures(profile, spacing=sp.spacing, spike_alpha=sp.spike_alpha)
     except RRMError as exc:  # too short for an ISO segment, flat, ...: say why
         return {**nan, "texture_note": f"texture measures undefined: {exc}"}
-    note = t.note  # e.g. an MPD at an interval that is not ISO 13473-1's
-    if not np.isfinite(t.mpd):
-        note = (f"MPD undefined: none of its {t.n_segments} segments of 100 mm is valid "
-                f"(spike ratio {100 * t.spike_fraction:.1f} %, dropout ratio "
-                f"{100 * t.dropout_fraction:.1f} %; a segment needs <= 5 % and <= 10 %); "
-                f"spike_alpha = {sp.spike_alpha} may be too strict for this texture "
-                "(chipseal: 6)")
-        if t.note and "segments" not in t.note:
-            note = t.note  # says "MPD undefined: ..." itself
-    return {"mpd": t.mpd, "etd": t.etd, "rsk": t.rsk, "rms_slope": t.rms_slope,
-            "texture_note": note, "mpd_spacing": t.spacing}
+    # the texture module's note says why MPD is undefined and what to change (too short
+    # for a segment, too many dropouts, spikes: spike_alpha, ...), or that its interval
+    # is not ISO 13473-1's; a generic hint here would blame the wrong cause
+    note = t.note
+    if not np.isfinite(t.mpd) and not note:  # (it always says why; not to leave it blank)
+        note = f"MPD undefined: 0 of {t.n_segments} ISO 13473-1 segments valid"
+    return {"mpd": t.mpd, "etd": t.etd, "rq": t.rq, "rsk": t.rsk, "rku": t.rku,
+            "rms_slope": t.rms_slope, "texture_note": note, "mpd_spacing": t.spacing}
 
 
 def _cleaning_counts(profile) -> dict:

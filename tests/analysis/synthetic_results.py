@@ -98,7 +98,9 @@ def layout(crr, coords, profiles, measures, zs, dx, sets=None, fixed=None, statu
         "contact_fraction": np.ones(n),
         "delta_mean": np.full(n, 5e-4),
         "half_slots": np.full(n, 135, dtype=np.int64),
+        "n_warm": np.full(n, 286, dtype=np.int64),
         "n_avg": np.full(n, 1000, dtype=np.int64),
+        "sem_block": np.full(n, 286, dtype=np.int64),
         "error": [""] * n,
         "warning": [""] * n,
     })

@@ -28,7 +28,7 @@ import rrm_fast.sweep as sweep
 from rrm_fast.sweep import store
 from rrm_fast.sweep.__main__ import main
 
-from helpers import assert_in, assert_search, start_dask_cluster, stop_processes as stop
+from helpers import assert_in, assert_search, squash, start_dask_cluster, stop_processes as stop
 
 sweep_execute = importlib.import_module("rrm_fast.sweep.execute")  # (sweep.execute: the function)
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
@@ -185,7 +185,7 @@ def test_a_lost_scheduler_is_one_paragraph_and_exit_3(small_config, tmp_path, ca
     assert time.time() - t0 < 60
     assert "Traceback" not in err and "\n\n" not in err.strip()
     assert err.startswith("rrm_fast.sweep: cluster lost: lost the dask scheduler at tcp://")
-    assert err.count("lost the dask scheduler") == 1
+    assert squash(err).count("lost the dask scheduler") == 1
     saved = int(assert_search(r"(\d+) of 24 cells are saved in", err).group(1))
     assert saved >= 2 and len(list((tmp_path / "grid.nc.parts").glob("cells-*.npz"))) == saved
     monkeypatch.setattr(store.Checkpoint, "save", save)
@@ -218,6 +218,39 @@ def test_a_cluster_without_workers_is_lost(small_config, tmp_path, capsys, monke
     err = capsys.readouterr().err
     assert code == 3, err
     assert_in(err, "has had no worker for 1 s", "cells are saved in", "rerun the same command")
+
+
+def test_a_script_without_the_main_guard_gets_one_hint(tmp_path):
+    """A script that runs a sweep on a local cluster without ``if __name__ == "__main__":``.
+
+    Its worker processes import it again and re-run the sweep, which finds the output
+    locked by the script's own run: they exit quietly (no traceback per worker), and the
+    script's ``sweep.run`` raises the one ConfigError that names the guard.
+    """
+    config = {
+        "output": str(tmp_path / "grid.nc"),
+        "model": {"mu_loc": 1.0e-3},
+        "tire": {"radius": 0.029, "width": 0.060, "load": 130.67, "speed": 4.31},
+        "rubber": {"K": 3.0e8, "C": 1.0e4},
+        "profiles": [{"surrogate": "E1", "length": 0.1, "dx": 1.0e-4, "seed": 1}],
+        "sweep": {"C": [0.0, 1.0e4]},
+        "execution": {"scheduler": "local", "workers": 2, "in_process_seconds": 0},
+    }
+    script = tmp_path / "unguarded.py"
+    script.write_text(f"import rrm_fast.sweep as sweep\n\nsweep.run({config!r})\n"
+                      "print('the sweep ran')\n")
+    run = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=120)
+    lines = run.stderr.strip().splitlines()
+    assert run.returncode == 1 and "the sweep ran" not in run.stdout, run.stderr[-3000:]
+    # one traceback, the script's own, ending in the hint
+    assert run.stderr.count("Traceback") == 1 and lines[0].startswith("Traceback"), run.stderr
+    assert lines[-1].startswith("rrm_fast.errors.ConfigError: the local dask cluster's worker "
+                                "processes failed to start"), run.stderr
+    assert_in(lines[-1], str(script), 'put the sweep under  if __name__ == "__main__":')
+    assert "OutputBusyError" not in run.stderr and "spawn" not in run.stderr, run.stderr
+    assert len(lines) <= 20, run.stderr
+    assert not (tmp_path / "grid.nc").exists()
 
 
 # --- the slow ones: the sweep's own local cluster, a real dask scheduler + workers -----------
@@ -315,7 +348,7 @@ def test_kill_9_the_scheduler_of_an_external_cluster(small_config, tmp_path):
     assert proc.returncode == 3, err
     assert "Traceback" not in err and "\n\n" not in err.strip()
     assert err.startswith("rrm_fast.sweep: cluster lost:")
-    assert err.count("lost the dask scheduler") == 1
+    assert squash(err).count("lost the dask scheduler") == 1
     saved = int(assert_search(r"(\d+) of 120 cells are saved in", err).group(1))
     assert saved >= 3
     rerun = subprocess.run([sys.executable, "-m", "rrm_fast.sweep", str(path), "--scheduler",

@@ -13,9 +13,11 @@ import copy
 import errno
 import os
 import signal
+import struct
 import subprocess
 import sys
 import time
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -28,7 +30,7 @@ from rrm_fast.errors import ConfigError
 from rrm_fast.sweep import store
 from rrm_fast.sweep.__main__ import main
 
-from helpers import assert_in, assert_search, raises
+from helpers import assert_in, assert_search, raises, squash
 
 VALUES = ("crr", "crr_std", "locked_steps", "status", "crr_moment", "contact_fraction",
           "delta_mean", "half_slots", "n_avg", "error", "z")
@@ -224,13 +226,22 @@ def test_run_without_shards_replaces_another_sweeps_manifest(small_config, tmp_p
 
 # --- damaged checkpoints ----------------------------------------------------------------------
 
+def _member_data(path):
+    """Offset of a byte in the middle of the largest array stored in an .npz file."""
+    with zipfile.ZipFile(path) as z:
+        info = max(z.infolist(), key=lambda i: i.compress_size)
+    head = path.read_bytes()[info.header_offset:info.header_offset + 30]
+    name_len, extra_len = struct.unpack("<HH", head[26:30])  # the local file header
+    return info.header_offset + 30 + name_len + extra_len + info.compress_size // 2
+
+
 def damage_shards(parts):
     shards = sorted(parts.glob("cells-*.npz"))
     assert len(shards) >= 3
     data = shards[0].read_bytes()
     shards[0].write_bytes(data[: len(data) // 2])  # truncated
     data = bytearray(shards[1].read_bytes())
-    data[len(data) // 3] ^= 0x04  # one flipped bit in the data: the zip CRC catches it
+    data[_member_data(shards[1])] ^= 0x04  # one flipped bit in an array: the zip CRC catches it
     shards[1].write_bytes(bytes(data))
     shards[2].write_bytes(b"")  # empty
     return [s.name for s in shards[:3]]
@@ -267,7 +278,7 @@ def test_garbled_manifest_is_not_another_sweep(small_config, tmp_path, capsys):
     err = capsys.readouterr().err
     assert_in(err, "has an unreadable manifest.json", "none of its 3 shard(s) carries this "
               "sweep's key", "--fresh")
-    assert "different sweep" not in err
+    assert "different sweep" not in squash(err)
 
 
 # --- full and read-only disks ----------------------------------------------------------------

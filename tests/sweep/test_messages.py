@@ -17,7 +17,7 @@ from rrm_fast.sweep.__main__ import main
 from rrm_fast.sweep.execute import plan
 from rrm_fast.sweep.grid import compute_cells
 
-from helpers import assert_in, raises
+from helpers import assert_in, raises, squash
 
 
 def two_configs(small_config, tmp_path):
@@ -106,7 +106,8 @@ def test_dry_run_reports_a_mismatched_checkpoint(small_config, tmp_path, write_c
     assert ck.has_results  # a dry run changes nothing
     # and what the dry run said is what the run does
     code, _, err = cli(capsys, write_config, b, "--quiet")
-    assert code == 2 and "written by a different sweep" in err
+    assert code == 2
+    assert_in(err, "written by a different sweep")  # wrapped at 88 columns
 
 
 def test_dry_run_overwrite_says_the_output_is_replaced(small_config, tmp_path,
@@ -128,13 +129,14 @@ def test_dry_run_estimate_says_what_it_covers(small_config, tmp_path, write_conf
     code, out, _ = cli(capsys, write_config, a, "--dry-run")  # synchronous
     assert_in(out, "kernel time only", "without numba compilation",
               "the run goes in this process: no cluster to start")
-    assert "cluster start-up" not in out
+    assert "cluster start-up" not in squash(out)
     local = dict(a, execution={"scheduler": "local", "in_process_seconds": 0})
     code, out, _ = cli(capsys, write_config, local, "--dry-run", "--workers", "2")
     assert_in(out, "plus a few seconds of cluster start-up")
     small = dict(a, execution={"scheduler": "local"})  # the default threshold
     code, out, _ = cli(capsys, write_config, small, "--dry-run")
-    assert "cluster start-up" not in out and "no cluster to start" in out
+    assert "cluster start-up" not in squash(out)
+    assert_in(out, "no cluster to start")
     # the dashboard is the cluster's: asking for it starts one, however small the grid
     shown = dict(a, execution={"scheduler": "local", "dashboard": True})
     code, out, _ = cli(capsys, write_config, shown, "--dry-run")
@@ -174,10 +176,10 @@ def test_csv_to_a_missing_directory_is_one_clear_message(small_config, tmp_path,
     target = tmp_path / "nonexist" / "dir" / "x.csv"
     code, _, err = cli(capsys, write_config, a, "--quiet", "--csv", str(target))
     assert code == 4
-    assert err.count("cannot write") == 1, err
+    assert squash(err).count("cannot write") == 1, err
     assert_in(err, f"cannot write: the CSV file {str(target)!r}: its directory "
                    f"{str(target.parent)!r} does not exist")
-    assert "free on" not in err
+    assert "free on" not in squash(err)
 
 
 def test_points_csv_errors_name_the_file_line(small_config, tmp_path, write_config, capsys):

@@ -172,7 +172,10 @@ def test_undefined_mpd_is_explained_not_silent(tmp_path, alpha, valid):
     assert np.isfinite(float(ds.mpd[0])) == valid
     assert (note == "") == valid
     if not valid:
-        assert_in(note, "MPD undefined", "spike_alpha = 3.0")
+        # the texture module's reason: spikes (and dropouts), each with its fix
+        assert_in(note, "MPD undefined: 0 of 18 segments valid: 16 have more than 5 % "
+                        "spikes (alpha = 3)", "raise spike_alpha (spike_alpha: 6 for "
+                        "chipseal)", "more than 10 % dropouts")
         assert_in(outcome.summary(), "station_10: MPD undefined")
     assert squash(ds.texture_note.attrs["long_name"]).startswith("why a profile")
 

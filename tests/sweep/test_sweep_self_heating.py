@@ -153,7 +153,10 @@ def test_a_balance_that_does_not_converge_is_the_cell_warning(config, tmp_path):
                                     self_heating={"h_c": 0.05, "max_iter": 1})
         messages = [str(w.message) for w in record]
         assert messages[0].startswith("the contact half window has only k_a = 8")
-        assert str(cell.warning.values) in messages  # the same text simulate warns with
+        # the texts simulate warns with, each once: the balance's first, then in order
+        balance = [m for m in messages if m.startswith("self_heating did not converge")]
+        others = [m for m in dict.fromkeys(messages) if m not in balance]
+        assert str(cell.warning.values) == "; ".join(balance + others)
         assert_cell_is(cell, ref)
 
 
