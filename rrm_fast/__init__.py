@@ -8,11 +8,11 @@ point of the model; ``rrm_fast.sweep`` runs grids of it.
 from .errors import ConfigError, ParameterError, ProfileError, RRMError, RRMWarning
 from .params import CAR, PRESETS, WS_CONE, Preset
 from .model import simulate
-from .rubber import RUBBERS, Rubber
+from .rubber import RUBBERS, WLF, Arrhenius, Rubber
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "simulate", "Preset", "PRESETS", "WS_CONE", "CAR", "Rubber", "RUBBERS", "RRMError", "ParameterError",
-    "ProfileError", "ConfigError", "RRMWarning", "__version__",
+    "simulate", "Preset", "PRESETS", "WS_CONE", "CAR", "Rubber", "RUBBERS", "WLF", "Arrhenius",
+    "RRMError", "ParameterError", "ProfileError", "ConfigError", "RRMWarning", "__version__",
 ]

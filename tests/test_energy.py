@@ -82,12 +82,13 @@ def test_energy_terms_by_hand(ws):
     assert stored[0] == pytest.approx(0.5 * e * p["K"] * steps["stored"][0], rel=1e-12)
 
 
+@pytest.mark.parametrize("per_a0", [102, 200])  # samples per half contact: k_a ~ 100, 200
 @pytest.mark.parametrize("zeta0", [0.1, 0.3, 1.0, 3.0])
-def test_flat_rolling_circle_dissipation_is_the_moment(zeta0):
+def test_flat_rolling_circle_dissipation_is_the_moment(zeta0, per_a0):
     """Energy conservation: what the asymmetric pressure works, the dampers dissipate."""
     R, width, W, K, V = 0.3, 0.06, 130.67, 3e8, 4.31
     a0 = (3 * R * (W / width) / (2 * K)) ** (1 / 3)
-    dx = a0 / 120
+    dx = a0 / per_a0
     C = K * zeta0 * a0 / V
     kw = dict(radius=R, width=width, load=W, speed=V, K=K, C=C, mu_loc=[0.0, 1e-3],
               kinematics="rolling", geometry="circle")
