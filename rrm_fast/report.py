@@ -123,9 +123,9 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
                 f"{'min':>10}", f"{'median':>10}", f"{'max':>10}"]
     lines.append(head + " " + " ".join(cols) + f" {'ok':>5} {'locked':>6} {'failed':>6}")
     sets = analysis.surface_labels(ds) or names
-    at_cell = analysis.select_cell(ds.isel(point=int(cell["point"])) if cell and "point"
-                                   in cell else ds,
-                                   {k: v for k, v in (cell or {}).items() if k != "point"})
+    at_cell = _squeezed(analysis.select_cell(
+        ds.isel(point=int(cell["point"])) if cell and "point" in cell else ds,
+        {k: v for k, v in (cell or {}).items() if k != "point"}))
     for i, name in enumerate(names):
         row = (f"{name:>10} {sets[i]:>8} {_num(ds, 'mpd', i, 1e3):>8} "
                f"{_num(ds, 'rsk', i):>6} {_num(ds, 'rms_slope', i):>8}")
@@ -141,30 +141,79 @@ def summary_table(ds, sel=None, measured=None, max_columns=6) -> str:
         row += (f" {int(counts['ok'][i]):5d} {int(counts['wedge_locked'][i]):6d} "
                 f"{int(counts['failed'][i]):6d}")
         lines.append(row)
-    if "mpd" in ds and len(names) >= 3:
-        cell = default_cell(ds, sel)
-        one = at_cell if n_cells > max_columns else analysis.select_cell(
-            ds.isel(point=int(cell["point"])) if "point" in cell else ds,
-            {k: v for k, v in cell.items() if k != "point"})
-        lines.append(f"at {_cell_label(cell) or 'the only cell'}:")
-        fit = analysis.texture_regression(one)
-        lines.append(f"  Crr on MPD: R^2 = {float(fit.r2):.3f}, slope = "
-                     f"{float(fit.slope) * 1e-3:.4g} +- {float(fit.slope_se) * 1e-3:.2g} "
-                     "per mm MPD")
-        if analysis.sem_variable(one) is not None:
-            wfit = analysis.texture_regression(one, weights="sem")
-            lines.append(f"  weighted by 1/crr_sem^2: slope = "
-                         f"{float(wfit.slope) * 1e-3:.4g} +- {float(wfit.slope_se) * 1e-3:.2g}"
-                         f" per mm MPD, chi^2/dof = {float(wfit.chi2_red):.3g}")
-        if all(m in ds for m in analysis.MPD_RSK_SLOPE) and len(names) >= 5:
-            fit3 = analysis.texture_regression(one, analysis.MPD_RSK_SLOPE)
-            lines.append(f"  Crr on MPD + Rsk + RMS slope: R^2 = {float(fit3.r2):.3f} "
-                         f"(adjusted {float(fit3.adj_r2):.3f})")
-        if measured:
-            c = analysis.correlate(one, measured)
-            lines.append(f"  Crr against measured ({c.by}s): R^2 = {float(c.r2):.3f}, "
-                         f"mean ratio model/measured = {float(c.ratio):.3g}")
+    cell = default_cell(ds, sel)
+    one = _squeezed(at_cell if n_cells > max_columns else analysis.select_cell(
+        ds.isel(point=int(cell["point"])) if "point" in cell else ds,
+        {k: v for k, v in cell.items() if k != "point"}))
+    lines.append(f"at {_cell_label(cell) or 'the only cell'}:")
+    lines += _fit_lines(one, measured)
     return "\n".join(lines)
+
+
+def _squeezed(ds):
+    """``ds`` without its one-valued parameter dims (an axis of one value): one cell."""
+    return ds.squeeze([d for d in analysis.parameter_dims(ds["crr"]) if ds.sizes[d] == 1],
+                      drop=False)
+
+
+def _fit_lines(one, measured) -> list[str]:
+    """The fits of the summary at one cell; every fit gets its line, made or not.
+
+    Each names the profiles it left out and why (a measure undefined, with the profile's
+    texture_note; Crr NaN, with the cell's status; no crr_sem), a reason already given
+    for that profile as "as above". A fit with too few profiles for an error bar (or an
+    R^2) prints "-" and says so.
+    """
+    lines, said = [], {}
+
+    def add(what, fit, made):
+        n, k = int(fit.n), len(fit.terms) + 1
+        if n > k:
+            lines.append(f"  {what}: {made(fit)}")
+        elif n == k:
+            lines.append(f"  {what}: - (exact through its {n} usable profiles: no R^2 or "
+                         f"error bar, they need {k + 1})")
+        else:
+            lines.append(f"  {what}: - ({n} usable profile{'' if n == 1 else 's'}; the fit "
+                         f"of {k} coefficients needs at least {k})")
+        parts = []
+        for name, why in fit.left_out().items():
+            parts.append(f"{name} ({'as above' if said.get(name) == why else why})")
+            said[name] = why
+        if parts:
+            lines.append(f"    left out: {'; '.join(parts)}")
+
+    if "mpd" not in one:
+        return ["  no texture fits: the result has no per-profile mpd"]
+    add("Crr on MPD", analysis.texture_regression(one),
+        lambda f: f"R^2 = {float(f.r2):.3f}, slope = {float(f.slope) * 1e-3:.4g} +- "
+                  f"{float(f.slope_se) * 1e-3:.2g} per mm MPD ({int(f.n)} profiles)")
+    if analysis.sem_variable(one) is not None:
+        add("weighted by 1/crr_sem^2", analysis.texture_regression(one, weights="sem"),
+            lambda f: f"slope = {float(f.slope) * 1e-3:.4g} +- "
+                      f"{float(f.slope_se) * 1e-3:.2g} per mm MPD, chi^2/dof = "
+                      f"{float(f.chi2_red):.3g}")
+    missing = [m for m in analysis.MPD_RSK_SLOPE if m not in one]
+    if missing:
+        lines.append(f"  Crr on MPD + Rsk + RMS slope: - (no {', '.join(missing)} in the "
+                     "result)")
+    else:
+        add("Crr on MPD + Rsk + RMS slope",
+            analysis.texture_regression(one, analysis.MPD_RSK_SLOPE),
+            lambda f: f"R^2 = {float(f.r2):.3f} (adjusted {float(f.adj_r2):.3f}; "
+                      f"{int(f.n)} profiles)")
+    if measured:
+        c = analysis.correlate(one, measured)
+        shown = [str(v) for v in c.measured[c.by].values]
+        lines.append(f"  Crr against measured ({c.by}s): R^2 = {float(c.r2):.3f}, "
+                     f"mean ratio model/measured = {float(c.ratio):.3g} "
+                     f"({len(shown)} {c.by}s with a measured value)")
+        labels = ((analysis.surface_labels(one) or []) if c.by == "surface"
+                  else [str(p) for p in one["profile"].values])
+        without = [v for v in dict.fromkeys(labels) if v not in shown]
+        if without:
+            lines.append(f"    without a measured value: {', '.join(without)}")
+    return lines
 
 
 def _num(ds, name, i, scale=1.0):

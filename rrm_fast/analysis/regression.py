@@ -29,7 +29,8 @@ def _ols(y, X, sigma=None):
     1 / sigma^2; rows whose sigma is not finite and > 0 are skipped too.
 
     Returns coef (p + 1,) with the intercept first, r2, adj_r2, fitted (n,), residuals
-    (n,), n_used, coef_se (p + 1,) and chi2_red. Too few finite rows give NaN.
+    (n,), n_used, coef_se (p + 1,), chi2_red and used (n,), the rows the fit used. Too
+    few finite rows (fewer than p + 1) give NaN and use none.
     R^2 is the weighted one, 1 - sum w r^2 / sum w (y - mean_w y)^2, with weights (and
     the plain one without). The standard errors are the usual scaled ones,
     sqrt(diag((A^T W A)^-1) s^2), s^2 = sum w r^2 / (n - p - 1): they hold whether or
@@ -50,7 +51,7 @@ def _ols(y, X, sigma=None):
     fitted = np.full(y.shape, np.nan)
     if n < p + 1:
         return (coef, np.nan, np.nan, fitted, fitted.copy(), float(n), coef.copy(),
-                np.nan)
+                np.nan, np.zeros(y.shape, dtype=bool))
     A = np.column_stack([np.ones(n), X[ok]])
     if sigma is None:
         w = np.ones(n)
@@ -79,7 +80,7 @@ def _ols(y, X, sigma=None):
         coef_se = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         if sigma is not None:
             chi2_red = s2
-    return coef, r2, adj, fitted, residuals, float(n), coef_se, chi2_red
+    return coef, r2, adj, fitted, residuals, float(n), coef_se, chi2_red, ok
 
 
 @dataclass(frozen=True, repr=False)
@@ -115,6 +116,13 @@ class Regression:
         Weighted fits: sum of (residual / sigma)^2 per degree of freedom [1]; about 1
         when the standard errors of y explain the scatter, much more when the scatter
         is systematic (texture a measure does not capture). NaN for unweighted fits.
+    used : xarray.DataArray
+        Over the sample dim (and the grid's): whether the fit used the sample (none
+        when fewer than ``len(terms) + 1`` samples are usable).
+    why : xarray.DataArray
+        Like ``used`` (of str objects): why a sample was left out (its first input that
+        is not finite: a term such as ``"mpd undefined: <the profile's texture_note>"``,
+        then the response, then its standard error), ``""`` where it is usable.
     """
 
     response: str
@@ -131,6 +139,8 @@ class Regression:
     coef_se: xr.DataArray | None = None
     weighted: bool = False
     chi2_red: xr.DataArray | None = None
+    used: xr.DataArray | None = None
+    why: xr.DataArray | None = None
 
     @property
     def slope(self) -> xr.DataArray:
@@ -141,6 +151,25 @@ class Regression:
     def slope_se(self) -> xr.DataArray:
         """Standard error of :attr:`slope`."""
         return self.coef_se.sel(term=self.terms[0], drop=True)
+
+    @property
+    def dof(self) -> xr.DataArray:
+        """Degrees of freedom of the fit, n - len(terms) - 1 [1]: at 0 the fit passes
+        through every point (R^2 = 1 means nothing, no standard errors); below, no fit."""
+        return self.n - len(self.terms) - 1
+
+    def left_out(self) -> dict:
+        """The samples this fit left out, and why: ``{label: reason}`` (one fit only).
+
+        These are the samples with an input that is not finite (:attr:`why`); when too
+        few samples remain for a fit (``n < len(terms) + 1``), the usable ones are not
+        used either (:attr:`used`) but are not listed here.
+        """
+        if self.r2.ndim:
+            raise RRMError(f"left_out is for one fit; this one has {self.r2.size} cells "
+                           f"({', '.join(self.r2.dims)}): select one first.")
+        labels = [str(v) for v in self.why[self.dim].values]
+        return {label: str(why) for label, why in zip(labels, self.why.values) if str(why)}
 
     def to_dataset(self) -> xr.Dataset:
         """All fields as one Dataset."""
@@ -153,18 +182,30 @@ class Regression:
         head = (f"Regression of {self.response} on {' + '.join(self.terms)} "
                 f"over {self.dim}" + (", weighted by 1/sem^2" if self.weighted else ""))
         if self.r2.ndim == 0:
+            n, k = int(self.n), len(self.terms) + 1
+            left = self.left_out() if self.used is not None else {}
+            out = ("\n  left out: " + "; ".join(f"{name} ({why})" for name, why in
+                                              left.items()) if left else "")
+            if n < k:
+                return (f"{head} (n = {n})\n  no fit: {k} coefficients need at least {k} "
+                        f"usable points" + out)
             eq = f"{self.response} = {float(self.intercept):.4g}" + "".join(
                 f" {'+' if float(c) >= 0 else '-'} {abs(float(c)):.4g} {t}"
                 for t, c in zip(self.terms, self.coef.values))
+            if n == k:
+                return (f"{head} (n = {n})\n  {eq}\n  exact: {k} coefficients through {n} "
+                        f"points, no R^2 or standard errors (they need {k + 1})" + out)
             se = "standard errors: intercept {:.2g}".format(float(self.intercept_se)) + \
                 "".join(f", {t} {float(e):.2g}" for t, e in zip(self.terms,
                                                                self.coef_se.values))
             chi2 = (f", chi^2/dof = {float(self.chi2_red):.3g}" if self.weighted else "")
-            return (f"{head} (n = {int(self.n)})\n  {eq}\n  {se}\n"
+            used = self.residuals.where(self.used, drop=True) if self.used is not None \
+                else self.residuals
+            return (f"{head} (n = {n})\n  {eq}\n  {se}\n"
                     f"  R^2 = {float(self.r2):.4f}, adjusted R^2 = {float(self.adj_r2):.4f}"
                     f"{chi2}\n  residuals: " + ", ".join(
                         f"{k}={v:+.3g}" for k, v in zip(
-                            self.residuals[self.dim].values, self.residuals.values)))
+                            used[self.dim].values, used.values)) + out)
         r2 = self.r2.values
         lines = [f"{head}, {r2.size} cells ({', '.join(self.r2.dims)})",
                  f"  R^2: min {np.nanmin(r2):.4f}, median {np.nanmedian(r2):.4f}, "
@@ -177,7 +218,26 @@ class Regression:
         return "\n".join(lines)
 
 
-def regress(y, predictors, *, dim="profile", response=None, sigma=None) -> Regression:
+def _why(y, X, names, sigma, response, explain):
+    """Why each sample is left out of a fit: the first of its inputs that is not finite
+    (the predictors in order, the response, sigma), ``""`` where none; ``explain`` maps
+    an input's name to the text (a str, or per sample a DataArray of str)."""
+    checks = [(X.sel(term=t, drop=True), t, f"{t} is NaN") for t in names]
+    checks.append((y, response, f"{response} is NaN"))
+    if sigma is not None:
+        checks.append((sigma, "sigma", "no standard error (NaN or <= 0)"))
+    # str objects: a fixed-width str array as wide as the longest texture_note would
+    # take gigabytes over a large grid
+    why = xr.full_like(y, "", dtype=object)
+    for value, name, default in reversed(checks):  # the first check writes last
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(value) | ((value <= 0) if name == "sigma" else False)
+        why = xr.where(bad, explain.get(name, default), why)
+    return why.transpose(*y.dims)
+
+
+def regress(y, predictors, *, dim="profile", response=None, sigma=None,
+            explain=None) -> Regression:
     """Least squares of ``y`` on several predictors along ``dim``, optionally weighted.
 
     Parameters
@@ -195,6 +255,10 @@ def regress(y, predictors, *, dim="profile", response=None, sigma=None) -> Regre
         with weights 1 / sigma^2. Points whose sigma is NaN or <= 0 are left out, as
         non-finite y are (``n`` counts the points used). None (default): ordinary least
         squares, with the same numbers as before the option existed.
+    explain : dict, optional
+        Why a sample is left out when one of the inputs is not finite: the name of a
+        predictor, of the response or ``"sigma"`` -> a text (or a DataArray of texts over
+        ``dim``); the default says ``"<name> is NaN"`` (see ``Regression.why``).
 
     Returns
     -------
@@ -214,6 +278,7 @@ def regress(y, predictors, *, dim="profile", response=None, sigma=None) -> Regre
         if d not in (dim, "term") and d not in y.dims:
             raise RRMError(f"predictor dimension {d!r} is not in y.")
     y = y.astype(float)
+    response = response or (y.name or "y")
     weighted = sigma is not None
     if weighted:
         sigma = xr.DataArray(sigma).astype(float).broadcast_like(y)
@@ -223,22 +288,25 @@ def regress(y, predictors, *, dim="profile", response=None, sigma=None) -> Regre
         sigma = xr.full_like(y, np.nan)  # a placeholder apply_ufunc can broadcast
 
     def fit(yv, Xv, sv):
-        coef, r2, adj, fitted, resid, n, se, chi2 = _ols(yv, Xv, sv if weighted else None)
-        return coef[0], coef[1:], r2, adj, n, fitted, resid, se[0], se[1:], chi2
+        coef, r2, adj, fitted, resid, n, se, chi2, used = _ols(yv, Xv,
+                                                              sv if weighted else None)
+        return coef[0], coef[1:], r2, adj, n, fitted, resid, se[0], se[1:], chi2, used
 
     out = xr.apply_ufunc(
         fit, y, X, sigma,
         input_core_dims=[[dim], [dim, "term"], [dim]],
-        output_core_dims=[[], ["term"], [], [], [], [dim], [dim], [], ["term"], []],
+        output_core_dims=[[], ["term"], [], [], [], [dim], [dim], [], ["term"], [], [dim]],
         vectorize=True,
     )
-    intercept, coef, r2, adj, n, fitted, resid, intercept_se, coef_se, chi2 = out
+    intercept, coef, r2, adj, n, fitted, resid, intercept_se, coef_se, chi2, used = out
     coef = coef.assign_coords(term=list(names))
     coef_se = coef_se.assign_coords(term=list(names))
-    return Regression(response=response or (y.name or "y"), terms=names,
+    why = _why(y, X, names, sigma if weighted else None, response, explain or {})
+    return Regression(response=response, terms=names,
                       intercept=intercept, coef=coef, r2=r2, adj_r2=adj, n=n,
                       fitted=fitted, residuals=resid, dim=dim, intercept_se=intercept_se,
-                      coef_se=coef_se, weighted=weighted, chi2_red=chi2)
+                      coef_se=coef_se, weighted=weighted, chi2_red=chi2,
+                      used=used.astype(bool), why=why)
 
 
 def _measure(ds, name):
@@ -289,7 +357,37 @@ def texture_regression(ds, measures=MPD_ONLY, *, var="crr", sel=None,
         raise RRMError(f"weights = {weights!r}: use None or 'sem'.")
     preds = {m: _measure(ds, m) for m in measures}
     sigma = sem_variable(ds, var, required=True) if weights == "sem" else None
-    return regress(ds[var], preds, dim="profile", response=var, sigma=sigma)
+    return regress(ds[var], preds, dim="profile", response=var, sigma=sigma,
+                   explain=_explain(ds, measures, var))
+
+
+def _explain(ds, measures, var) -> dict:
+    """Why a profile of a sweep result is left out of a texture fit: a measure undefined
+    (with the profile's ``texture_note``), ``var`` NaN (with the cell's status), or no
+    ``{var}_sem``."""
+    explain = {}
+    notes = ds["texture_note"] if "texture_note" in ds else None
+    for m in measures:
+        if notes is None or "profile" not in notes.dims:
+            explain[m] = f"{m} undefined"
+            continue
+        explain[m] = xr.DataArray(
+            [f"{m} undefined: {n}" if str(n) else f"{m} undefined" for n in notes.values],
+            dims="profile", coords={"profile": notes["profile"].values})
+    status = ds["status"] if "status" in ds and var == "crr" else None
+    if status is not None and status.dims == ds[var].dims:
+        meanings = str(status.attrs.get("flag_meanings", "ok wedge_locked failed")).split()
+        flags = [int(f) for f in np.atleast_1d(status.attrs.get("flag_values",
+                                                                range(len(meanings))))]
+        # one text per flag, referenced by every cell (a grid can have a million)
+        table = np.full(max(flags) + 2, f"{var} is NaN", dtype=object)
+        for flag, meaning in zip(flags, meanings):
+            table[flag] = f"{var} is NaN ({meaning})"
+        values = status.values.astype(np.int64)
+        values = np.where((values >= 0) & (values <= max(flags)), values, -1)
+        explain[var] = status.copy(data=table[values])
+    explain["sigma"] = f"no {var}_sem (NaN)"
+    return explain
 
 
 def variance_explained(ds, *, var="crr", sel=None,

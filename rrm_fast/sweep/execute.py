@@ -786,7 +786,9 @@ def execute(p: Plan, *, fresh=False, overwrite=False, quiet=True, log=None) -> O
         The output exists and was written by another config (without ``overwrite`` or
         ``fresh``), or the checkpoint by another sweep (without ``fresh``).
     store.OutputBusyError
-        Another live run holds the output.
+        Another live run holds the output. (In a worker process that imports a script
+        without its main guard, where the script's own run holds it: SystemExit(1), so
+        that only the script's run reports, once.)
     store.StorageError
         A shard or the file cannot be written (the shards saved before are kept).
     ClusterLostError
@@ -801,8 +803,35 @@ def execute(p: Plan, *, fresh=False, overwrite=False, quiet=True, log=None) -> O
 
                 # above a progress bar, if one is drawn, not inside its line
                 tqdm.write(msg, file=sys.stderr)
-    with store.OutputLock(p.output):
+    lock = store.OutputLock(p.output)
+    try:
+        lock.acquire()
+    except store.OutputBusyError:
+        if _main_reimported():
+            # A worker of the local cluster that this sweep is starting, importing the
+            # script without its main guard: the run would end here with a traceback in
+            # every worker. Exit quietly instead; the sweep's own process then reports the
+            # workers' failure to start in one message that names the guard.
+            raise SystemExit(1) from None
+        raise
+    try:
         return _execute_locked(p, fresh, quiet, log, overwrite)
+    finally:
+        lock.release()
+
+
+def _main_reimported() -> bool:
+    """Whether this call comes from the top level of the main script that a spawned child
+    process (a local cluster's worker, say) runs again while it starts: multiprocessing
+    runs it as ``__mp_main__``, before the child knows its parent. Such a script has no
+    ``if __name__ == "__main__":`` guard around its sweep."""
+    frame = sys._getframe(1)
+    while frame is not None:
+        if (frame.f_code.co_name == "<module>"
+                and frame.f_globals.get("__name__") == "__mp_main__"):
+            return True
+        frame = frame.f_back
+    return False
 
 
 def _import_writer():
