@@ -34,6 +34,7 @@ import math
 import operator
 
 import numpy as np
+from llvmlite import binding as llvm
 from llvmlite import ir
 from numba import njit, types
 from numba.core import cgutils
@@ -116,6 +117,10 @@ _load4, _splat4 = _vector_io(4)  # the one-cell loop: 4 slots per vector (256 bi
 # fit the L1 cache): NOTES.md, "Batched kernel".
 BATCH = 8
 _loadb, _splatb = _vector_io(BATCH)
+# Whether the host's vector registers hold BATCH doubles (AVX-512: 32 of them); where they
+# do not (AVX2: 16 of 256 bits) loops keep fewer accumulators (_batch_update). Compiled
+# in: numba's cache is kept per CPU.
+WIDE_VECTORS = bool(llvm.get_host_cpu_features().get("avx512f", False))
 
 
 @intrinsic
@@ -1287,16 +1292,45 @@ def _update_rows(a, w, phi0, slope, first, d, area, beta, r, n_rows, w0, w1, voi
 
 
 @njit(nogil=True, inline="always")
+def _update_class(a, w, phi0, slope, first, d, area, beta, r, n_rows, w0, voids, audit):
+    """Class r of the update pass alone: its six accumulators."""
+    b = BATCH
+    zero = _splatb(0.0)
+    s0 = (zero, zero, zero, zero, zero, zero)
+    a0 = r * n_rows * b
+    for m in range(n_rows):
+        s0 = _update_row(a, w, phi0, slope, first, d, area, beta, a0 + m * b, w0 + m * b,
+                         r + CLASSES * m, s0, voids, audit)
+    return s0
+
+
+@njit(nogil=True, inline="always")
 def _batch_update(a, w, rolling, sample_rows, phi0, slope, first, d, area, beta, part, voids,
                   audit):
     """New states of every cell (in place), the forces over ``a``, and the step's sums.
 
-    Two classes per loop (12 accumulators: as many as the registers hold; 4 without the
-    audit). Each combination of ``voids`` and ``audit`` is its own loop, so that neither
-    is tested per element.
+    Two classes per loop (12 accumulators: as many as 32 vector registers hold; 4 without
+    the audit), or with the audit one class per loop where a vector of BATCH lanes takes
+    two registers of 16 (``WIDE_VECTORS`` False: AVX2; twelve accumulators there spilled
+    and made the audit cost 1.6x). A class's sum runs over its slots in the same order
+    either way. Each combination of ``voids`` and ``audit`` is its own loop, so that
+    neither is tested per element.
     """
     b = BATCH
     n_rows = a.shape[0] // (b * CLASSES)
+    if audit and not WIDE_VECTORS:
+        for r in range(CLASSES):
+            w0 = _state_row(rolling, first, r, n_rows, sample_rows) * b
+            if voids:
+                s0 = _update_class(a, w, phi0, slope, first, d, area, beta, r, n_rows, w0,
+                                   True, True)
+            else:
+                s0 = _update_class(a, w, phi0, slope, first, d, area, beta, r, n_rows, w0,
+                                   False, True)
+            for k in range(6):
+                _store(part, (k * CLASSES + r) * b, s0[k])
+        return (_tree(part, 0), _tree(part, 1), _tree(part, 2), _tree(part, 3),
+                _tree(part, 4), _tree(part, 5))
     for r in range(0, CLASSES, 2):
         w0 = _state_row(rolling, first, r, n_rows, sample_rows) * b
         w1 = _state_row(rolling, first, r + 1, n_rows, sample_rows) * b
@@ -1361,6 +1395,25 @@ def _batch_tangential(force, phi, o, part, out):
         p1 = phi[q + 1, o:o + n_pad]
         p2 = phi[q + 2, o:o + n_pad]
         p3 = phi[q + 3, o:o + n_pad]
+        if not WIDE_VECTORS:  # one class a pass: four accumulators (see _batch_update)
+            for r in range(CLASSES):
+                s0, s1, s2, s3 = zero, zero, zero, zero
+                at = r * step
+                for m in range(n_rows):
+                    i = r + CLASSES * m
+                    f = _loadb(force, at + m * b)
+                    s0 = _fma(f, _splatb(_at(p0, i)), s0)
+                    s1 = _fma(f, _splatb(_at(p1, i)), s1)
+                    s2 = _fma(f, _splatb(_at(p2, i)), s2)
+                    s3 = _fma(f, _splatb(_at(p3, i)), s3)
+                _store(part, r * b, s0)
+                _store(part, (CLASSES + r) * b, s1)
+                _store(part, (2 * CLASSES + r) * b, s2)
+                _store(part, (3 * CLASSES + r) * b, s3)
+            for k in range(4):
+                _store(out, (q + k) * b, _tree(part, k))
+            q += 4
+            continue
         for r in range(0, CLASSES, 2):
             s0, s1, s2, s3 = zero, zero, zero, zero
             t0, t1, t2, t3 = zero, zero, zero, zero

@@ -578,10 +578,11 @@ def batch_sem(blocks, delta_ends, n_avg, block, dx):
     """
     n_blocks = blocks.shape[1]
     x = (blocks + np.diff(delta_ends) / dx) / block
-    with np.errstate(invalid="ignore"):
-        sem_x = x.std(axis=1, ddof=1) / math.sqrt(n_blocks)
-    ends = math.sqrt(2.0) * float(np.std(delta_ends, ddof=1)) / (n_avg * dx)
-    return np.hypot(sem_x, ends)
+    dev = x - x.mean(axis=1)[:, None]
+    var_x = (dev * dev).sum(axis=1) / ((n_blocks - 1) * n_blocks)  # std^2 (ddof 1) / n
+    d = delta_ends - delta_ends.mean()
+    var_ends = 2.0 * float(d @ d) / (d.size - 1) / (n_avg * dx) ** 2
+    return np.sqrt(var_x + var_ends)
 
 
 def _reduce(setup: Setup, steps: dict, keep_steps: bool) -> Result:
