@@ -70,6 +70,20 @@ def warns(expected, match):
     assert any(search(match, m) for m in messages), f"{match!r} matches none of {messages!r}"
 
 
+AUDIT_VARIABLES = {"crr_dissipation", "dissipation_t", "energy_t"}
+
+
+def assert_only_the_audit_left_out(full, plain):
+    """``plain`` (audit=False) is ``full`` without the energy audit's variables, bit for bit."""
+    import numpy as np
+
+    assert AUDIT_VARIABLES <= set(full.data_vars)
+    assert set(plain.data_vars) == set(full.data_vars) - AUDIT_VARIABLES
+    for name in plain.variables:
+        assert np.array_equal(plain[name], full[name], equal_nan=True), name
+    assert plain.attrs == full.attrs
+
+
 def sigint_as_from_a_terminal():
     """``preexec_fn`` for a child that a test interrupts: SIGINT at its default, unblocked.
 

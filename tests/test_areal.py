@@ -15,7 +15,7 @@ from rrm_fast.areal import (check_shear, compute_areal, prepare_areal, release_w
                             run_areal, run_areal_kernel, simulate_areal)
 from rrm_fast.model import compute
 
-from helpers import raises
+from helpers import assert_only_the_audit_left_out, raises
 from model_cases import sine_profile
 
 DX = 5e-5
@@ -301,14 +301,8 @@ def test_simulate_without_the_audit_leaves_its_variables_out(kinematics, G):
     rng = np.random.default_rng(4)
     z = sine_profile(3000) + 1e-4 * rng.standard_normal((3, 3000))
     kw = rrm_fast.WS_CONE.kwargs(mu_loc=MU, kinematics=kinematics, timeseries=True, G=G)
-    full = rrm_fast.simulate(z, DX, **kw)
-    plain = rrm_fast.simulate(z, DX, audit=False, **kw)
-    gone = {"crr_dissipation", "dissipation_t", "energy_t"}
-    assert gone <= set(full.data_vars)
-    assert set(plain.data_vars) == set(full.data_vars) - gone
-    for name in plain.variables:
-        assert np.array_equal(plain[name], full[name], equal_nan=True), name
-    assert plain.attrs == full.attrs
+    assert_only_the_audit_left_out(rrm_fast.simulate(z, DX, **kw),
+                                   rrm_fast.simulate(z, DX, audit=False, **kw))
     result = compute_areal(z, DX, audit=False, G=G, **rrm_fast.WS_CONE.kwargs())
     assert result.crr_dissipation is None
     with pytest.raises(ParameterError, match="audit = 'no'"):

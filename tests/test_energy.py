@@ -13,7 +13,7 @@ from rrm_fast.kernel import MAX_BLOCKS, series_averages
 from rrm_fast.model import (averages_of, averaging_range, compute, energy_steps, prepare,
                             run)
 
-from helpers import warns
+from helpers import assert_only_the_audit_left_out, warns
 from model_cases import DX
 from test_properties import kelvin_voigt_cylinder
 
@@ -202,10 +202,5 @@ def test_crr_sem_is_calibrated(ws, kinematics, seed):
 @pytest.mark.parametrize("kinematics", ["patch", "rolling"])
 def test_simulate_without_the_audit_leaves_its_variables_out(ws, sine, kinematics):
     kw = dict(ws, kinematics=kinematics, mu_loc=[0.0, 0.01], timeseries=True)
-    full = rrm_fast.simulate(sine, DX, **kw)
-    plain = rrm_fast.simulate(sine, DX, audit=False, **kw)
-    gone = {"crr_dissipation", "dissipation_t", "energy_t"}
-    assert gone <= set(full.data_vars)
-    assert set(plain.data_vars) == set(full.data_vars) - gone
-    for name in plain.data_vars:
-        assert np.array_equal(plain[name], full[name], equal_nan=True), name
+    assert_only_the_audit_left_out(rrm_fast.simulate(sine, DX, **kw),
+                                   rrm_fast.simulate(sine, DX, audit=False, **kw))
