@@ -645,9 +645,13 @@ def averages_size(n_mu):
     return delta_ends_at(n_mu) + MAX_BLOCKS + 1
 
 
-def delta_ends_at(n_mu):
+@njit(nogil=True, inline="always")
+def _delta_ends_at(n_mu):
     """Where a row's delta at the block ends begin: delta_(n_warm - 1), then block k's."""
     return (n_mu + 1) * MU_STRIDE + N_CELL_SUMS
+
+
+delta_ends_at = _delta_ends_at.py_func  # the same offset for Python callers
 
 
 @njit(nogil=True, inline="always")
@@ -683,14 +687,14 @@ def _end_block(acc, n_mu, n, n_warm, block, n_blocks, delta):
     block k if n is its last step (k < n_blocks) and note delta there."""
     done = n - n_warm + 1
     if done == 0:
-        acc[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS] = delta
+        acc[_delta_ends_at(n_mu)] = delta
     elif done % block == 0 and done // block <= n_blocks:
         k = done // block - 1
         for q in range(n_mu + 1):
             o = q * MU_STRIDE
             acc[o + k] = acc[o + MAX_BLOCKS]
             acc[o + MAX_BLOCKS] = 0.0
-        acc[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS + k + 1] = delta
+        acc[_delta_ends_at(n_mu) + k + 1] = delta
 
 
 @njit(nogil=True, cache=True)
@@ -1617,7 +1621,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         for k in range(len(CELL_SUMS)):
             row[(n_mu + 1) * MU_STRIDE + k] = red[(5 * (n_mu + 1) + k) * b + c]
         for k in range(MAX_BLOCKS + 1):
-            row[(n_mu + 1) * MU_STRIDE + N_CELL_SUMS + k] = delta_ends[k * b + c]
+            row[_delta_ends_at(n_mu) + k] = delta_ends[k * b + c]
 
 
 # ---------------------------------------------------------------------------------------
