@@ -1380,12 +1380,62 @@ def _batch_dot(force, y, part):
     return ((s0 + s4) + (s1 + s5)) + ((s2 + s6) + (s3 + s7))
 
 
+def _class_pass_of(five):
+    """The pass over class r for mu q..q+3, and q+4 if ``five``: ten accumulator chains
+    fill the 16 AVX2 registers. Class r's factors are one run of ``phid``
+    (:func:`_deinterleave`). ``five`` is a constant of the compiled function."""
+
+    @njit(nogil=True, inline="always")
+    def class_pass(force, phid, q, k, j0, at, n_rows, r, part):
+        b = BATCH
+        zero = _splatb(0.0)
+        p0, p1 = phid[q, k, j0:j0 + n_rows], phid[q + 1, k, j0:j0 + n_rows]
+        p2, p3 = phid[q + 2, k, j0:j0 + n_rows], phid[q + 3, k, j0:j0 + n_rows]
+        p4 = phid[q + 4 if five else q, k, j0:j0 + n_rows]
+        s0, s1, s2, s3, s4 = zero, zero, zero, zero, zero
+        for m in range(n_rows):
+            f = _loadb(force, at + m * b)
+            s0 = _fma(f, _splatb(_at(p0, m)), s0)
+            s1 = _fma(f, _splatb(_at(p1, m)), s1)
+            s2 = _fma(f, _splatb(_at(p2, m)), s2)
+            s3 = _fma(f, _splatb(_at(p3, m)), s3)
+            if five:
+                s4 = _fma(f, _splatb(_at(p4, m)), s4)
+        _store(part, (q * CLASSES + r) * b, s0)
+        _store(part, ((q + 1) * CLASSES + r) * b, s1)
+        _store(part, ((q + 2) * CLASSES + r) * b, s2)
+        _store(part, ((q + 3) * CLASSES + r) * b, s3)
+        if five:
+            _store(part, ((q + 4) * CLASSES + r) * b, s4)
+
+    return class_pass
+
+
+_class_pass4, _class_pass5 = _class_pass_of(False), _class_pass_of(True)
+
+
 @njit(nogil=True)
-def _batch_tangential(force, phi, o, part, out):
+def _deinterleave(phi, phid):
+    """phid[q, k, j] = phi[q, 8 j + k] for q >= 1: the factors of a class's slots in a row.
+
+    At step offset o, class r's slots i = r + 8 m sit on table columns o + r + 8 m, that
+    is on phid[q, (o + r) % 8, (o + r) // 8 + m]: one contiguous run per class.
+    """
+    for q in range(1, phi.shape[0]):
+        for i in range(phi.shape[1]):
+            phid[q, i % CLASSES, i // CLASSES] = phi[q, i]
+
+
+@njit(nogil=True)
+def _batch_tangential(force, phi, phid, o, part, out):
     """out[q * B:(q + 1) * B] = per cell sum_i F_i phi[q, o + i] for q >= 1.
 
-    The forces [slots x cells] against the factors [slots x mu]: four mu values and two
-    classes a pass (eight accumulator chains).
+    The forces [slots x cells] against the factors [slots x mu]. With 32 vector registers
+    (``WIDE_VECTORS``): four mu values and two classes a pass (eight accumulator chains).
+    On AVX2, where eight lanes take two registers: class by class, its forces read once
+    from L1 for all mu, in passes of five and four mu (``phid``, :func:`_deinterleave`),
+    the one to three mu left over as whole-window dots.
+    ``part`` holds max(6, n_mu) x 8 partial sums.
     """
     b = BATCH
     n_pad = force.shape[0] // b
@@ -1393,31 +1443,30 @@ def _batch_tangential(force, phi, o, part, out):
     step = n_rows * b
     n_mu = phi.shape[0]
     zero = _splatb(0.0)
+    if not WIDE_VECTORS:
+        rem = n_mu - 1
+        n5, tail = rem // 5, rem % 5
+        n4 = 1 if tail == 4 else 0
+        tail -= 4 * n4
+        for r in range(CLASSES):
+            k, j0 = (o + r) % CLASSES, (o + r) // CLASSES
+            q = 1
+            for _ in range(n5):
+                _class_pass5(force, phid, q, k, j0, r * step, n_rows, r, part)
+                q += 5
+            if n4:
+                _class_pass4(force, phid, q, k, j0, r * step, n_rows, r, part)
+        for q in range(1, n_mu - tail):
+            _store(out, q * b, _tree(part, q))
+        for q in range(n_mu - tail, n_mu):
+            _store(out, q * b, _batch_dot(force, phi[q, o:o + n_pad], part))
+        return
     q = 1
     while q + 4 <= n_mu:
         p0 = phi[q, o:o + n_pad]
         p1 = phi[q + 1, o:o + n_pad]
         p2 = phi[q + 2, o:o + n_pad]
         p3 = phi[q + 3, o:o + n_pad]
-        if not WIDE_VECTORS:  # one class a pass: four accumulators (see _batch_update)
-            for r in range(CLASSES):
-                s0, s1, s2, s3 = zero, zero, zero, zero
-                at = r * step
-                for m in range(n_rows):
-                    i = r + CLASSES * m
-                    f = _loadb(force, at + m * b)
-                    s0 = _fma(f, _splatb(_at(p0, i)), s0)
-                    s1 = _fma(f, _splatb(_at(p1, i)), s1)
-                    s2 = _fma(f, _splatb(_at(p2, i)), s2)
-                    s3 = _fma(f, _splatb(_at(p3, i)), s3)
-                _store(part, r * b, s0)
-                _store(part, (CLASSES + r) * b, s1)
-                _store(part, (2 * CLASSES + r) * b, s2)
-                _store(part, (3 * CLASSES + r) * b, s3)
-            for k in range(4):
-                _store(out, (q + k) * b, _tree(part, k))
-            q += 4
-            continue
         for r in range(0, CLASSES, 2):
             s0, s1, s2, s3 = zero, zero, zero, zero
             t0, t1, t2, t3 = zero, zero, zero, zero
@@ -1514,10 +1563,11 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     for i in range(n_slots):
         with_moment |= h_slope[i] != 0.0
     a = _aligned_zeros(n_pad * b)
-    part = _aligned_zeros(6 * CLASSES * b)  # the partial sums of one pass, [sum, class, cell]
+    part = _aligned_zeros(max(6, n_mu) * CLASSES * b)  # partial sums, [sum, class, cell]
     sums = _aligned_zeros(n_mu * b)
     phi = np.empty((n_mu, chunk + n_pad - 1))
     locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
+    phid = np.zeros((n_mu, CLASSES, -(-phi.shape[1] // CLASSES)))  # AVX2: per class
     beta_v = _loadb(beta, 0)
     area_v = _loadb(area, 0)
     load_v = _loadb(load, 0)
@@ -1543,6 +1593,8 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         o = n % chunk
         if o == 0:
             _friction_factors(z, dx, mu, first, phi, locked)
+            if not WIDE_VECTORS and n_mu > 1:
+                _deinterleave(phi, phid)
         guess = d + (d - d_prev) if n > 1 else d  # as in _roll
         d_prev = d
         count, total = _batch_offsets(h, road, first, w, rolling, sample_rows, beta_v, guess,
@@ -1571,7 +1623,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
             _put(moment_t, n, n_steps, moment / load_v)
             _put(contact_t, n, n_steps, contact)
         _store(sums, 0, acc)
-        _batch_tangential(a, phi, o, part, sums)
+        _batch_tangential(a, phi, phid, o, part, sums)
         n_v = _splatb(float(n))
         for q in range(n_mu):
             x = _loadb(sums, q * b) / load_v

@@ -152,6 +152,16 @@ def test_batched_kernel_gives_the_one_cell_bits(seed, kinematics, geometry, groo
 
 
 @pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
+@pytest.mark.parametrize("n_mu", range(1, 17))
+def test_every_split_of_the_mu_list_gives_the_one_cell_bits(n_mu):
+    # the Eq. 2 sums of mu 1.. run in passes of five and four mu and single dots for the
+    # rest (AVX2) or four mu a pass (AVX-512): 1..16 mu meet every split
+    setups = random_batch(11, "rolling", "deformed", False, True, BATCH, n_mu)
+    for c, (got, setup) in enumerate(zip(batched(setups, chunk=37), setups)):
+        assert_same_steps(got, one_cell(setup), f"{n_mu} mu, cell {c}")
+
+
+@pytest.mark.filterwarnings("ignore::rrm_fast.RRMWarning")
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     seed=st.integers(0, 2**32 - 1),
