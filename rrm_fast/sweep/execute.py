@@ -837,13 +837,15 @@ def _main_reimported() -> bool:
 def _import_writer():
     """Import what writing the result needs (about a second): xarray, netCDF4, and
     dask.array, which xarray imports when it builds a Dataset, to recognise chunked
-    arrays (0.2 s of the default config's 0.33 s build_dataset)."""
+    arrays (0.2 s of the default config's 0.33 s build_dataset), and distributed, which
+    dask imports when xarray's to_netcdf asks for the active scheduler (0.27 s)."""
     import netCDF4  # noqa: F401
     import xarray  # noqa: F401
 
     try:
         import dask.array  # noqa: F401
-    except ImportError:  # (xarray then skips it too)
+        import distributed  # noqa: F401
+    except ImportError:  # (xarray and dask then skip them too)
         pass
 
 
