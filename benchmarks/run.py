@@ -157,6 +157,31 @@ def batch_case(name, length, mu, repeats):
             "run_batch_s": t_run_batch, "run_s": t_run, "run_speedup": t_run / t_run_batch}
 
 
+def mu_cost_pairs(name, length, pairs):
+    """Ten mu against one in the batch, timed in alternating pairs (one, ten, one, ...).
+
+    The VM's speed drifts over seconds, so a ratio of two medians taken minutes apart can
+    move by 0.2; each pair's ratio sees the same spell. The 8-lane FMA peak is timed
+    inside every pair too, and its fastest run kept.
+    """
+    one, ten = batch_cells(name, length, [1e-3]), batch_cells(name, length, TEN_MU)
+    batch_steps(one, series=False)
+    batch_steps(ten, series=False)
+    ratios, t_one, peak = [], [], float("inf")
+    for _ in range(pairs):
+        t1, _ = timed(lambda: batch_steps(one, series=False), 1)
+        t10, _ = timed(lambda: batch_steps(ten, series=False), 1)
+        peak = min(peak, fma_seconds(8, n=5_000_000, repeats=2))
+        ratios.append(t10 / t1)
+        t_one.append(t1)
+    step = statistics.median(t_one) / one[0].n_steps
+    rows = -(-one[0].window.n_slots // 8) * 8
+    return {"case": name, "length_m": length, "pairs": pairs,
+            "ratio": statistics.median(ratios), "ratio_min": min(ratios),
+            "ratio_max": max(ratios), "fma_peak_s": peak,
+            "bound": 1.0 + 9 * rows * peak / step}
+
+
 def scaling(repeats):
     """Kernel time against profile length and against window size: fitted exponents."""
     kw = rrm_fast.WS_CONE.kwargs()
@@ -242,17 +267,21 @@ def markdown(res) -> str:
                 f"{k['speedup']:.2f}x | "
                 f"{k['floor_eps']:.3g} | {k['over_floor']:.2f} | {k['run_speedup']:.2f}x |")
         cost = res["batch_mu_cost"]
-        lines += ["", "In the batch ten mu values cost " + ", ".join(
+        lines += ["", "From the medians above, in the batch ten mu values cost " + ", ".join(
             f"{v:.2f}x one ({c})" for c, v in cost.items()) + "."]
-        if "batch_mu_bound" in res:
-            peak = res["fma_peak_s"]
-            lines += ["", f"The machine's FMA peak (twelve independent chains, no memory): "
-                          f"{peak['8'] * 1e9:.3f} ns per 8-lane FMA, {peak['4'] * 1e9:.3f} ns "
-                          "per 4-lane one. At that peak, nine more mu (one FMA per padded "
-                          "slot and step each) on top of the measured one-mu step bound ten "
-                          "mu in the batch to at least " + ", ".join(
-                              f"{v:.2f}x one ({c})" for c, v in res["batch_mu_bound"].items())
-                          + "."]
+        if "batch_mu_pairs" in res:
+            pairs = res["batch_mu_pairs"]
+            lines += ["", f"Timed in {pairs[0]['pairs']} alternating pairs (one mu, then ten, "
+                          "the same cells), ten mu cost " + ", ".join(
+                              f"{k['ratio']:.2f}x one ({k['case']}; pairs "
+                              f"{k['ratio_min']:.2f}-{k['ratio_max']:.2f})" for k in pairs)
+                      + ". The machine's FMA peak (twelve independent chains, no memory; "
+                      "the fastest of the runs between the pairs): " + ", ".join(
+                          f"{k['fma_peak_s'] * 1e9:.3f} ns" for k in pairs)
+                      + " per 8-lane FMA. At that peak nine more mu (one FMA per padded "
+                      "slot and step each) on top of the one-mu step bound ten mu in the "
+                      "batch to at least " + ", ".join(
+                          f"{k['bound']:.2f}x one ({k['case']})" for k in pairs) + "."]
     if res.get("arms"):
         lines += ["", "Maxwell arms (MODEL.md \"Generalised tread rubber\"): element-steps/s "
                       "against the arm count, one mu, run() of one cell and run_batch() of "
@@ -320,15 +349,13 @@ def main(argv=None):
         / next(k["batch_s"] for k in long if k["case"] == case and k["n_mu"] == 1)
         for case in CASES
     }
-    # the best ten mu can do in the batch: nine more 8-lane FMAs per padded slot and step
-    # at the machine's peak, on top of the one-mu step as measured
-    res["fma_peak_s"] = {str(lanes): fma_seconds(lanes) for lanes in (8, 4)}
-    res["batch_mu_bound"] = {}
+    # ten mu against one in alternating pairs, with the best ten mu can do: nine more
+    # 8-lane FMAs per padded slot and step at the machine's peak, on top of the one-mu step
+    res["batch_mu_pairs"] = []
     for case in CASES:
-        one = next(k for k in long if k["case"] == case and k["n_mu"] == 1)
-        step = one["batch_s"] / one["steps"]
-        rows = -(-one["slots"] // 8) * 8
-        res["batch_mu_bound"][case] = 1.0 + 9 * rows * res["fma_peak_s"]["8"] / step
+        k = mu_cost_pairs(case, args.length, max(3, args.repeats))
+        res["batch_mu_pairs"].append(k)
+        print(json.dumps(k), flush=True)
     res["arms"] = []
     for n_arms in (0, 1, 3, 8):
         k = arms_case("ws_cone", 0.2 if args.quick else args.length / 4, n_arms, args.repeats)
