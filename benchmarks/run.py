@@ -158,7 +158,8 @@ def batch_case(name, length, mu, repeats):
 
 
 def mu_cost_pairs(name, length, pairs):
-    """Ten mu against one in the batch, timed in alternating pairs (one, ten, one, ...).
+    """Ten mu against one in the batch, timed in alternating pairs (one, ten, one, ...),
+    and the same for the one-cell kernel on the first cell.
 
     The VM's speed drifts over seconds, so a ratio of two medians taken minutes apart can
     move by 0.2; each pair's ratio sees the same spell. The 8-lane FMA peak is timed
@@ -167,19 +168,23 @@ def mu_cost_pairs(name, length, pairs):
     one, ten = batch_cells(name, length, [1e-3]), batch_cells(name, length, TEN_MU)
     batch_steps(one, series=False)
     batch_steps(ten, series=False)
-    ratios, t_one, peak = [], [], float("inf")
+    ratios, single, t_one, peak = [], [], [], float("inf")
     for _ in range(pairs):
         t1, _ = timed(lambda: batch_steps(one, series=False), 1)
         t10, _ = timed(lambda: batch_steps(ten, series=False), 1)
+        c1, _ = timed(lambda: one_cell_steps(one[0]), 1)
+        c10, _ = timed(lambda: one_cell_steps(ten[0]), 1)
         peak = min(peak, fma_seconds(8, n=5_000_000, repeats=2))
         ratios.append(t10 / t1)
+        single.append(c10 / c1)
         t_one.append(t1)
     step = statistics.median(t_one) / one[0].n_steps
     rows = -(-one[0].window.n_slots // 8) * 8
     return {"case": name, "length_m": length, "pairs": pairs,
             "ratio": statistics.median(ratios), "ratio_min": min(ratios),
-            "ratio_max": max(ratios), "fma_peak_s": peak,
-            "bound": 1.0 + 9 * rows * peak / step}
+            "ratio_max": max(ratios), "one_cell_ratio": statistics.median(single),
+            "one_cell_ratio_min": min(single), "one_cell_ratio_max": max(single),
+            "fma_peak_s": peak, "bound": 1.0 + 9 * rows * peak / step}
 
 
 def scaling(repeats):
@@ -275,6 +280,10 @@ def markdown(res) -> str:
                           "the same cells), ten mu cost " + ", ".join(
                               f"{k['ratio']:.2f}x one ({k['case']}; pairs "
                               f"{k['ratio_min']:.2f}-{k['ratio_max']:.2f})" for k in pairs)
+                      + "; in the one-cell kernel (its first cell) " + ", ".join(
+                          f"{k['one_cell_ratio']:.2f}x ({k['case']}; pairs "
+                          f"{k['one_cell_ratio_min']:.2f}-{k['one_cell_ratio_max']:.2f})"
+                          for k in pairs)
                       + ". The machine's FMA peak (twelve independent chains, no memory; "
                       "the fastest of the runs between the pairs): " + ", ".join(
                           f"{k['fma_peak_s'] * 1e9:.3f} ns" for k in pairs)
