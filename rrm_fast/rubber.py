@@ -325,7 +325,7 @@ class Rubber:
         Raises
         ------
         MissingDependencyError
-            Without pyvisco: ``pip install "rrm_fast[visco]"``.
+            Without pyvisco (``python -m pip install -e ".[visco]"``).
         ParameterError
             For an invalid curve or argument.
         """
@@ -553,7 +553,8 @@ def _pyvisco():
     except ImportError:
         raise MissingDependencyError(
             "fitting a master curve needs pyvisco, which is not installed: "
-            'pip install "rrm_fast[visco]" (or pip install pyvisco). A Prony table '
+            'python -m pip install -e ".[visco]" in the rrm_fast folder (or pip install '
+            'pyvisco). A Prony table '
             "(Rubber.from_table) needs no extra."
         ) from None
     return pyvisco

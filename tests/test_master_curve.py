@@ -97,7 +97,7 @@ def test_the_fitted_compound_rolls():
 def test_without_pyvisco_the_error_names_the_extra(monkeypatch):
     monkeypatch.setitem(sys.modules, "pyvisco", None)  # import pyvisco -> ImportError
     stor, loss = moduli(FREQ)
-    with raises(MissingDependencyError, r'pip install "rrm_fast\[visco\]"'):
+    with raises(MissingDependencyError, r'pip install -e "\.\[visco\]" in the rrm_fast folder'):
         Rubber.from_master_curve(frequency=FREQ, storage=stor, loss=loss, T_ref=293.15,
                                  thickness=H)
     assert issubclass(MissingDependencyError, ImportError)

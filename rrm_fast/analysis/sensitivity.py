@@ -119,8 +119,8 @@ def _salib():
         from SALib.sample import sobol as sobol_sample
     except ImportError:
         raise MissingDependencyError(
-            "Sobol indices need SALib, which is not installed: pip install "
-            "'rrm_fast[salib]' (or pip install SALib)."
+            'Sobol indices need SALib, which is not installed: python -m pip install -e '
+            '".[salib]" in the rrm_fast folder (or pip install SALib).'
         ) from None
     return sobol_sample, sobol_analyze
 

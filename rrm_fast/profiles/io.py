@@ -16,7 +16,7 @@ Formats
     A profile written by :meth:`Profile.to_netcdf` (variable ``z`` [m], attribute ``dx``).
 ``surfacetopography``
     Anything the optional ``SurfaceTopography`` library reads (x3p, sdf, sur, opd, di, ...;
-    ``pip install rrm_fast[formats]``). An areal map gives its middle row along x.
+    ``python -m pip install -e ".[formats]"``). An areal map gives its middle row along x.
 
 Units
 -----
@@ -858,7 +858,8 @@ def read_topography_quietly(path, label, *, guessed=False, fix="give a text, .np
         except ImportError:
             raise ProfileError(
                 f"{label}: this format is read through the optional SurfaceTopography library, "
-                f"which is not installed: pip install 'rrm_fast[formats]' (or {fix})."
+                f"which is not installed: python -m pip install -e \".[formats]\" in the rrm_fast "
+                f"folder (or {fix})."
             ) from None
         try:
             return read_topography(str(path))
