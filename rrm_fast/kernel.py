@@ -1391,7 +1391,7 @@ def _class_pass_of(five):
         zero = _splatb(0.0)
         p0, p1 = phid[q, k, j0:j0 + n_rows], phid[q + 1, k, j0:j0 + n_rows]
         p2, p3 = phid[q + 2, k, j0:j0 + n_rows], phid[q + 3, k, j0:j0 + n_rows]
-        p4 = phid[q + 4 if five else q, k, j0:j0 + n_rows]
+        p4 = phid[q + 4 if five else q, k, j0:j0 + n_rows]  # (not read without five)
         s0, s1, s2, s3, s4 = zero, zero, zero, zero, zero
         for m in range(n_rows):
             f = _loadb(force, at + m * b)
@@ -1421,7 +1421,7 @@ def _deinterleave(phi, phid):
     At step offset o, class r's slots i = r + 8 m sit on table columns o + r + 8 m, that
     is on phid[q, (o + r) % 8, (o + r) // 8 + m]: one contiguous run per class.
     """
-    for q in range(1, phi.shape[0]):
+    for q in range(1, phid.shape[0]):  # none where phid is empty (not needed)
         for i in range(phi.shape[1]):
             phid[q, i % CLASSES, i // CLASSES] = phi[q, i]
 
@@ -1567,7 +1567,9 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     sums = _aligned_zeros(n_mu * b)
     phi = np.empty((n_mu, chunk + n_pad - 1))
     locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
-    phid = np.zeros((n_mu, CLASSES, -(-phi.shape[1] // CLASSES)))  # AVX2: per class
+    # the factors of mu >= 1 per class (_deinterleave), read by the AVX2 passes only
+    phid = np.zeros((n_mu if not WIDE_VECTORS and n_mu > 1 else 0, CLASSES,
+                     -(-phi.shape[1] // CLASSES)))
     beta_v = _loadb(beta, 0)
     area_v = _loadb(area, 0)
     load_v = _loadb(load, 0)
@@ -1593,8 +1595,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         o = n % chunk
         if o == 0:
             _friction_factors(z, dx, mu, first, phi, locked)
-            if not WIDE_VECTORS and n_mu > 1:
-                _deinterleave(phi, phid)
+            _deinterleave(phi, phid)
         guess = d + (d - d_prev) if n > 1 else d  # as in _roll
         d_prev = d
         count, total = _batch_offsets(h, road, first, w, rolling, sample_rows, beta_v, guess,
