@@ -174,7 +174,7 @@ def _main(args) -> int:
             raise RRMError(f"--max-cells {args.max_cells}: give a positive number of cells.")
         p = plan(args.config, scheduler=args.scheduler, workers=args.workers,
                  output=args.output, store_profiles=False if args.no_profiles else None,
-                 max_cells=args.max_cells)
+                 max_cells=args.max_cells, log=None if args.quiet else err)
         if args.connect_timeout is not None:
             if args.connect_timeout <= 0:
                 raise RRMError(f"--connect-timeout {args.connect_timeout!r}: give a "

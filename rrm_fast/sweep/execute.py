@@ -58,6 +58,9 @@ MIN_TASK_SECONDS = 0.2  # below this, scheduling costs stop being small
 TASKS_PER_WORKER = 8
 PROBE_COST = 1e7  # about 10 ms: per-call overheads (~0.3 ms) stay small, the probe short
 CELL_OVERHEAD_SECONDS = 2e-4  # a cell's time outside the kernel (prepare, results) [s]
+COMPILE_NOTICE_SECONDS = 3.0  # a kernel load this long is numba compiling: say so
+COMPILE_NOTICE = ("compiling the kernels with numba (once after an install or an update, "
+                  "then cached): up to about half a minute")
 MAX_SENDS = 3  # sends of a task whose worker died before its cells are failed
 IN_FLIGHT_PER_WORKER = 4  # tasks on the cluster per worker (at least MIN_IN_FLIGHT)
 MIN_IN_FLIGHT = 32
@@ -287,7 +290,7 @@ class Outcome:
 
 
 def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=None,
-         probe=True, max_cells=None) -> Plan:
+         probe=True, max_cells=None, log=None) -> Plan:
     """Validate a config, load its profiles and build the grid and its costs.
 
     Parameters
@@ -306,6 +309,9 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
         with the numba cache warm); False uses the fixed :data:`THROUGHPUT`.
     max_cells : int, optional
         Overrides ``execution.max_cells``, the largest grid accepted (``--max-cells``).
+    log : callable, optional
+        Gets one line if the probe waits on numba compiling the kernels (the first run
+        after an install); None: silent.
 
     Returns
     -------
@@ -365,7 +371,8 @@ def plan(config, *, scheduler=None, workers=None, output=None, store_profiles=No
              cfg.execution.workers, cfg.store_profiles,
              sections=store.section_hashes(cfg.resolved(), profiles))
     if probe:
-        p.throughput, p.probed, p.probe_cell = _probe(grid, costs, invalid)
+        with _compile_notice(log):
+            p.throughput, p.probed, p.probe_cell = _probe(grid, costs, invalid)
     p.size_tasks()
     return p
 
@@ -378,6 +385,23 @@ def _duration(seconds: float) -> str:
     if seconds < 172800:
         return f"{seconds / 3600:.1f} h"
     return f"{seconds / 86400:.1f} days"
+
+
+@contextlib.contextmanager
+def _compile_notice(log):
+    """Say what a silent wait is if what runs inside takes over COMPILE_NOTICE_SECONDS:
+    the first load of the compiled kernels after an install compiles them (about 6 s for
+    the one-cell kernel, 16 s for the batched one on this project's 2-core VM)."""
+    if log is None:
+        yield
+        return
+    timer = threading.Timer(COMPILE_NOTICE_SECONDS, log, args=(COMPILE_NOTICE,))
+    timer.daemon = True
+    timer.start()
+    try:
+        yield
+    finally:
+        timer.cancel()
 
 
 def _probe(grid, costs, invalid):
@@ -552,7 +576,8 @@ def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress
     g = p.grid
     log(f"running in this process: {n} thread(s) (estimated compute {estimate:.2g} s, "
         "below execution.in_process_seconds)")
-    _warm_here(p)  # compile before the clock starts (the probe usually did)
+    with _compile_notice(log):  # compile before the clock starts
+        _warm_here(p)
     t0 = time.perf_counter()
     pool = ThreadPoolExecutor(n, thread_name_prefix="rrm-sweep")
     try:
@@ -595,7 +620,8 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log, closing=
         return _run_threads(p, tasks, p._local_threads(tasks), p.in_process_estimate(tasks),
                             on_result, on_task_error, progress, log)
     if p.scheduler == "synchronous":
-        _warm_here(p)
+        with _compile_notice(log):
+            _warm_here(p)
         t0 = time.perf_counter()
         for t in tasks:
             prof = g.profiles[t.profile].profile

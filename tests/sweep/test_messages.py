@@ -6,6 +6,8 @@ a run would do with it; the estimate says what it covers.
 """
 
 import copy
+import importlib
+import time
 
 import numpy as np
 import pytest
@@ -149,6 +151,35 @@ def test_summary_kernel_time_excludes_compilation(small_config, tmp_path):
     assert p.probe_cell is not None  # the workers warm up on the grid's own kernel
     outcome = sweep.execute(p)
     assert_in(outcome.summary(), "s of kernel time (compiled before timing)")
+
+
+@pytest.mark.parametrize("slow", [True, False])
+@pytest.mark.parametrize("quiet", [False, True])
+def test_a_kernel_load_that_waits_on_numba_says_so(small_config, tmp_path, write_config,
+                                                   capsys, monkeypatch, slow, quiet):
+    # the first run after an install compiles the kernels for ~20 s under a 0 % bar
+    ex = importlib.import_module("rrm_fast.sweep.execute")  # (sweep.execute: the function)
+    monkeypatch.setattr(ex, "COMPILE_NOTICE_SECONDS", 0.05)
+    warm = ex._warm_here
+    probe = ex._probe
+
+    def slow_warm(p):
+        if slow:
+            time.sleep(0.3)
+        warm(p)
+
+    def slow_probe(*args):
+        if slow:
+            time.sleep(0.3)
+        return probe(*args)
+
+    monkeypatch.setattr(ex, "_warm_here", slow_warm)
+    monkeypatch.setattr(ex, "_probe", slow_probe)
+    a, _ = two_configs(small_config, tmp_path)
+    code, _, err = cli(capsys, write_config, a, *(["--quiet"] if quiet else []))
+    assert code == 0
+    # once for the probe's kernel while planning, once for the batched one
+    assert squash(err).count(squash(ex.COMPILE_NOTICE)) == (2 if slow and not quiet else 0)
 
 
 # --- item 13: a missing qsub is reported before any progress bar -----------------------
