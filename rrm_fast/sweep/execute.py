@@ -561,8 +561,9 @@ def _connection_lost(client, exc=None) -> bool:
     return exc is not None and "scheduler-connection-lost" in str(exc)
 
 
-def _workers(client) -> int:
-    return len(client.scheduler_info(n_workers=-1).get("workers", {}))
+def _workers(client) -> set:
+    """The addresses of the cluster's workers now (a restarted worker has a new one)."""
+    return set(client.scheduler_info(n_workers=-1).get("workers", {}))
 
 
 def _run_threads(p: Plan, tasks, n, estimate, on_result, on_task_error, progress, log):
@@ -666,7 +667,9 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log, closing=
         try:
             _start_writer_imports()  # the cluster is up: while its workers compute
             with client.as_current():
-                n_workers = _workers(client) or 1
+                known = _workers(client)  # workers seen at the last check
+                left = set()  # and those that have left since the run began
+                n_workers = len(known) or 1
                 if "://" in p.scheduler:
                     log(f"connected to {p.scheduler}: {n_workers} worker(s)")
                 try:  # compile before the clock starts: the phase times scheduling
@@ -741,7 +744,9 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log, closing=
                     now = time.monotonic()
                     if pending and now - checked > HEALTH_SECONDS:  # no workers left?
                         checked = now
-                        alive = _workers(client)
+                        current = _workers(client)
+                        left |= known - current
+                        known, alive = current, len(current)
                         if alive:  # workers that join later (batch jobs) get tasks too
                             no_workers_since = None
                             n_workers = max(n_workers, alive)
@@ -754,6 +759,10 @@ def _run_tasks(p: Plan, tasks, on_result, on_task_error, progress, log, closing=
                                 f"{NO_WORKERS_SECONDS:.0f} s (its workers died or were "
                                 "stopped" + (", or their jobs reached their walltime"
                                              if p.scheduler in hpc.JOBQUEUE else "") + ")")
+                left |= known - _workers(client)
+                if left:  # dask computed their unfinished tasks again, unasked
+                    log(f"{len(left)} worker(s) left the cluster during the run (died or were "
+                        "stopped); dask computed their unfinished tasks again")
                 if lost:
                     log(f"{sum(lost.values())} task send(s) failed on the cluster (e.g. "
                         f"{lost.most_common(1)[0][0][:120]}); each task is sent up to "

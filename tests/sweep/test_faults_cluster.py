@@ -124,6 +124,29 @@ def test_killing_the_worker_that_holds_the_heights_loses_nothing(
     same_values(xr.open_dataset(tmp_path / "grid.nc"), reference(c, tmp_path))
 
 
+def test_a_worker_that_died_is_reported(small_config, tmp_path, capsys, local_cluster):
+    # dask computes a dead worker's tasks again without telling the client: the sweep
+    # says that it happened, and no more (the cells are all there)
+    c = many_tasks(small_config)
+    register(local_cluster.scheduler_address, KillOnTask(tmp_path / "killed"))
+    code = main([str(write(tmp_path, c, "c.yaml")), "--scheduler",
+                 local_cluster.scheduler_address])
+    err = squash(capsys.readouterr().err)
+    assert code == 0, err
+    assert_in(err, "1 worker(s) left the cluster during the run (died or were stopped); "
+                   "dask computed their unfinished tasks again")
+    assert "failed" not in err
+
+
+def test_no_worker_left_no_report(small_config, tmp_path, capsys, local_cluster):
+    c = many_tasks(small_config)
+    code = main([str(write(tmp_path, c, "c.yaml")), "--scheduler",
+                 local_cluster.scheduler_address])
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert "left the cluster" not in err
+
+
 @pytest.mark.slow  # fast: test_killing_the_worker_that_holds_the_heights_loses_nothing
 def test_a_task_that_always_kills_its_worker_fails_after_bounded_sends(
         small_config, tmp_path, capsys):
