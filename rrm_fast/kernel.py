@@ -1500,39 +1500,51 @@ def _batch_tangential(force, phi, phid, o, part, out):
 
 
 @njit(nogil=True, inline="always")
-def _add_lanes(red, k, n_v, n0_v, x):
-    """Vector k of ``red`` plus x in the lanes whose averaging has begun (n >= n_warm)."""
+def _add_lanes(red, k, n_v, n0_v, x, all_on):
+    """Vector k of ``red`` plus x in the lanes whose averaging has begun (n >= n_warm);
+    ``all_on``: in every lane (n > every lane's n_warm), without the lane mask."""
     o = k * BATCH
-    _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
+    if all_on:
+        _store(red, o, _loadb(red, o) + x)
+    else:
+        _store(red, o, _where_lt(n_v, n0_v, _loadb(red, o), _loadb(red, o) + x))
 
 
 @njit(nogil=True, inline="always")
-def _average_lanes(red, q, x, n_locked, n_v, n0_v):
+def _average_lanes(red, q, x, n_locked, n_v, n0_v, all_on, locked_here=True):
     """:func:`_average_mu` in every lane: lanes with n < n_warm keep their sums.
 
     Vectors 5 q .. 5 q + 4 of ``red``: the row's four sums of mu q in its order (running
-    block, sum of Crr_n - c, of its square, locked), then the shift c.
+    block, sum of Crr_n - c, of its square, locked), then the shift c. With ``all_on``
+    (n > every lane's n_warm) the shift is set and every lane adds: the same values
+    without the masks; ``locked_here`` False: no lane has a locked element, and the
+    locked sum (a count, never -0) stays what adding zero would leave.
     """
     b = BATCH
     o = 5 * q * b
-    shift = _where_eq(n_v, n0_v, x, _loadb(red, o + 4 * b))
-    dev = x - shift
-    _add_lanes(red, 5 * q, n_v, n0_v, x)
-    _add_lanes(red, 5 * q + 1, n_v, n0_v, dev)
-    _add_lanes(red, 5 * q + 2, n_v, n0_v, dev * dev)
-    _add_lanes(red, 5 * q + 3, n_v, n0_v, n_locked)
-    _store(red, o + 4 * b, shift)
+    if all_on:
+        dev = x - _loadb(red, o + 4 * b)
+    else:
+        shift = _where_eq(n_v, n0_v, x, _loadb(red, o + 4 * b))
+        _store(red, o + 4 * b, shift)
+        dev = x - shift
+    _add_lanes(red, 5 * q, n_v, n0_v, x, all_on)
+    _add_lanes(red, 5 * q + 1, n_v, n0_v, dev, all_on)
+    _add_lanes(red, 5 * q + 2, n_v, n0_v, dev * dev, all_on)
+    if locked_here or not all_on:
+        _add_lanes(red, 5 * q + 3, n_v, n0_v, n_locked, all_on)
 
 
 @njit(nogil=True, inline="always")
-def _average_lanes_cell(red, k, n_v, n0_v, delta, total, moment, contact, damped, released):
+def _average_lanes_cell(red, k, n_v, n0_v, all_on, delta, total, moment, contact, damped,
+                        released):
     """The CELL_SUMS of :func:`_average_cell` in every lane (from vector ``k`` of ``red``)."""
-    _add_lanes(red, k, n_v, n0_v, delta)
-    _add_lanes(red, k + 1, n_v, n0_v, total)
-    _add_lanes(red, k + 2, n_v, n0_v, moment)
-    _add_lanes(red, k + 3, n_v, n0_v, contact)
-    _add_lanes(red, k + 4, n_v, n0_v, damped)
-    _add_lanes(red, k + 5, n_v, n0_v, released)
+    _add_lanes(red, k, n_v, n0_v, delta, all_on)
+    _add_lanes(red, k + 1, n_v, n0_v, total, all_on)
+    _add_lanes(red, k + 2, n_v, n0_v, moment, all_on)
+    _add_lanes(red, k + 3, n_v, n0_v, contact, all_on)
+    _add_lanes(red, k + 4, n_v, n0_v, damped, all_on)
+    _add_lanes(red, k + 5, n_v, n0_v, released, all_on)
 
 
 @njit(nogil=True, cache=True)
@@ -1589,6 +1601,9 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     for c in range(b):
         ends[c] = n_warm[c] + block[c] - 1.0 if n_blocks[c] >= 1.0 else math.inf
     lk = _aligned_zeros(b)
+    warm_last = n_warm[0]
+    for c in range(b):
+        warm_last = max(warm_last, n_warm[c])
     for n in range(n_steps):
         first = n + 1
         last = first + n_slots
@@ -1626,10 +1641,12 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         _store(sums, 0, acc)
         _batch_tangential(a, phi, phid, o, part, sums)
         n_v = _splatb(float(n))
+        all_on = n > warm_last  # every lane averages, none begins now
         for q in range(n_mu):
             x = _loadb(sums, q * b) / load_v
             n_locked = zero_v
-            if locked[q, o + n_slots] != locked[q, o]:
+            locked_here = locked[q, o + n_slots] != locked[q, o]
+            if locked_here:
                 for c in range(b):
                     lk[c] = 0.0
                 for i in range(n_slots):
@@ -1645,10 +1662,10 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
                         locked_t[q * n_steps + n + c * per_cell] = int(lk[c])
             if series:
                 _put(crr_t, q * n_steps + n, per_cell, x)
-            _average_lanes(red, q, x, n_locked, n_v, n0_v)
-        _average_lanes(red, n_mu, acc_s / load_v, zero_v, n_v, n0_v)  # S_n / W
-        _average_lanes_cell(red, 5 * (n_mu + 1), n_v, n0_v, d, total, moment / load_v,
-                            contact, damped, released)
+            _average_lanes(red, q, x, n_locked, n_v, n0_v, all_on, locked_here)
+        _average_lanes(red, n_mu, acc_s / load_v, zero_v, n_v, n0_v, all_on, False)  # S_n / W
+        _average_lanes_cell(red, 5 * (n_mu + 1), n_v, n0_v, all_on, d, total,
+                            moment / load_v, contact, damped, released)
         if _any_eq(_splatb(float(n + 1)), n0_v):  # the step before averaging begins
             for c in range(b):
                 if n_warm[c] == n + 1:
