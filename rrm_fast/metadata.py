@@ -50,7 +50,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "mpd_spacing": ("m", "interval MPD was computed at (ISO 13473-1)"),
     "cleaning_touched": ("1", "samples each cleaning step touched"),
     "cleaning_step": ("", "cleaning step of the profile reader"),
-    "texture_note": ("", "why a profile's texture measures are undefined"),
+    "texture_note": ("", "why a profile's texture measures are undefined or qualified"),
     "error": ("", "error of a failed cell, 'Class: message'"),
     "warning": ("", "warnings of a cell, joined with '; '"),
     "error_type": ("", "exception class of a failed cell"),
@@ -94,8 +94,10 @@ DESCRIPTIONS: dict[str, str] = {
     "cleaning_touched": "samples each cleaning step touched (dropouts filled, spikes "
                         "replaced, ...)",
     "cleaning_step": "cleaning step of the profile reader (rrm_fast.profiles.CLEANING_STEPS)",
-    "texture_note": "why a profile's texture measures are undefined and what to change "
-                    "(empty when all are defined)",
+    "texture_note": "why a profile's texture measures are undefined, or what qualifies "
+                    "them (MPD from fewer than half of the ISO segments, at an interval "
+                    "that is not ISO's), and what to change (empty when all are defined "
+                    "and plain)",
     "error": "error of a failed cell, 'Class: message' (empty when it ran)",
     "warning": "every distinct warning of a cell in the order raised, joined with '; ' "
                "(coarse window, implausible input or Crr, ...; a self-heating balance that "

@@ -6,7 +6,8 @@
 its standard deviation and valid segments, the ISO interval used, ETD, Rq, Rsk, Rku and
 the RMS slope. Lengths on the command line and in the output are in millimetres; messages
 name the command-line flags (:mod:`rrm_fast.profiles.naming`). On stderr, one line each:
-``warning:`` for a cleaning step that touched more than 10 % of a file's samples,
+``warning:`` for a cleaning step that touched more than 10 % of a file's samples or an
+MPD from fewer than half of the ISO segments (why the others failed, what to change),
 ``error:`` for a bad option value (exit status 2, as argparse's usage errors: the flag is
 named and no file is read), a file that cannot be read (exit status 1) or whose MPD is
 undefined because no ISO segment is valid (exit status 3; its other measures are still
@@ -26,7 +27,7 @@ from rrm_fast.errors import ProfileError, RRMError, RRMWarning
 from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import LOUD_FRACTION, CleaningOptions
 from rrm_fast.profiles.io import CAPTIF_PLATE_THRESHOLD, MAX_FILE_BYTES, UNITS, load_profile
-from rrm_fast.profiles.texture import _interval, texture_measures
+from rrm_fast.profiles.texture import FEW_VALID, _interval, texture_measures
 
 __all__ = ["main", "build_parser", "measure_file", "cleaning_options", "check_options", "EXIT_OK",
            "EXIT_FAILED",
@@ -102,8 +103,10 @@ def build_parser() -> argparse.ArgumentParser:
             "read but some has no valid ISO 13473-1 segment, so its MPD is undefined (its other "
             "measures are printed, the reason is an 'error:' line, e.g. '0 of 0 segments valid: "
             "the profile is 20 mm long ...'). A cleaning step "
-            f"that touches more than {100 * LOUD_FRACTION:g} %% of a file's samples prints a "
-            "'warning:' line and does not change the status."
+            f"that touches more than {100 * LOUD_FRACTION:g} % of a file's samples, and an MPD "
+            f"from fewer than {100 * FEW_VALID:g} % of the segments (the rest too spiky or "
+            "holey: the line says which and what to change), print a 'warning:' line and do "
+            "not change the status."
         ),
     )
     p.add_argument("files", nargs="+", metavar="FILE",
@@ -282,7 +285,8 @@ def main(argv=None) -> int:
         elif r["mpd_mm"] is None:
             _say("error", r["file"], r["note"])
         elif r["note"]:
-            _say("note", r["file"], r["note"])
+            few = r["valid_segments"] < FEW_VALID * r["n_segments"]
+            _say("warning" if few else "note", r["file"], r["note"])
     if args.json:
         print(json.dumps(records, indent=2, allow_nan=False))
     else:

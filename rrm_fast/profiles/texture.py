@@ -72,6 +72,10 @@ ISO_SPACINGS = (0.5e-3, 1.0e-3)
 FLAT_RQ_RELATIVE = 1e-9
 # Rounding of heights far from zero (an undetrended profile): Rq below this many machine
 # epsilons of the largest |z| is also flat.
+# Fewer valid segments than this share of them: MPD is kept, and ``note`` says from how
+# many and why the others failed (a chipseal at the default spike threshold keeps 1 to 10
+# of 18; at spike_alpha 6, 14 to 17).
+FEW_VALID = 0.5
 _FLAT_EPS = 1000 * np.finfo(np.float64).eps
 
 
@@ -120,8 +124,10 @@ class TextureMeasures:
     band_levels : tuple of float
         Texture level in each band [dB re 1e-6 m].
     note : str
-        Why a measure is NaN (empty when all are defined), e.g. ``"MPD undefined: 0 of 0
-        segments valid: the profile is 20 mm long, ..."``.
+        Why a measure is NaN, e.g. ``"MPD undefined: 0 of 0 segments valid: the profile is
+        20 mm long, ..."``, or what qualifies a defined one (MPD at an interval that is not
+        ISO's; MPD from fewer than :data:`FEW_VALID` of the segments, with why the others
+        failed); empty when every measure is defined and plain.
     """
 
     mpd: float
@@ -230,6 +236,11 @@ def texture_measures(
         if not valid.any():
             notes.append("MPD undefined: " + _no_segment_reason(
                 profile, chain, spike_alpha, max_segment_dropout, max_segment_spikes))
+        elif np.count_nonzero(valid) < FEW_VALID * valid.size:
+            notes.append(
+                f"MPD from {np.count_nonzero(valid)} of {valid.size} segments only: "
+                + _invalid_segments(chain, spike_alpha, max_segment_dropout,
+                                    max_segment_spikes))
     if flat:
         rq, rsk, rku, rms_slope = 0.0, float("nan"), float("nan"), 0.0
     else:
@@ -398,20 +409,27 @@ def _no_segment_reason(profile, chain, spike_alpha, max_dropout, max_spikes) -> 
             f"(or check {naming.name('x_units')}: distances in m read as mm are 1000 times too "
             "short)"
         )
+    return f"0 of {n} segments valid: " + _invalid_segments(chain, spike_alpha, max_dropout,
+                                                             max_spikes)
+
+
+def _invalid_segments(chain, spike_alpha, max_dropout, max_spikes) -> str:
+    """How many segments failed which limit, and what to do: '16 have more than ...'."""
     spiky = int(np.count_nonzero(chain["spike_ratio"] > max_spikes))
     holey = int(np.count_nonzero(chain["drop_ratio"] > max_dropout))
     parts = []
     if spiky:
         parts.append(f"{spiky} have more than {100 * max_spikes:g} % spikes (alpha = {spike_alpha:g})")
     if holey:
-        parts.append(f"{holey} more than {100 * max_dropout:g} % dropouts")
+        parts.append(f"{holey} {'' if spiky else 'have '}more than {100 * max_dropout:g} % "
+                     "dropouts")
     fixes = []
     if spiky:
         fixes.append(f"raise {naming.name('spike_alpha')} ({naming.setting('spike_alpha', 6.0)} "
                      f"for chipseal) or check {naming.name('z_units')}")
     if holey:
         fixes.append(f"use a scan with fewer dropouts or raise {naming.name('max_segment_dropout')}")
-    return f"0 of {n} segments valid: {', '.join(parts)}; {'; '.join(fixes)}"
+    return f"{', '.join(parts)}; {'; '.join(fixes)}"
 
 
 def mean_profile_depth(

@@ -207,3 +207,22 @@ def test_mpd_ignores_offsets_and_linear_trends(p, offset, slope):
 def test_mpd_is_invariant_to_reversal(p):
     assert p.n * p.dx == pytest.approx(0.2)  # two whole segments
     assert _clean_mpd(p.z[::-1], p.dx) == pytest.approx(_clean_mpd(p.z, p.dx), rel=1e-9)
+
+
+@pytest.mark.parametrize("holey,caution", [(1, False), (2, False), (3, True)])
+def test_mpd_from_fewer_than_half_the_segments_says_so(holey, caution):
+    """MPD stays defined from any valid segment; from fewer than half of them the note
+    says from how many and why the others failed (here: dropouts in the first ones)."""
+    s = sine_profile(0.4, 5e-5, amplitude=0.5e-3, wavelength=20e-3)
+    per = s.n // 4
+    drops = np.zeros(s.n, dtype=bool)
+    for j in range(holey):  # a fifth of the segment: over the 10 % limit
+        drops[j * per:j * per + per // 5] = True
+    t = texture_measures(Profile(z=s.z, dx=s.dx, dropouts=drops))
+    assert (t.n_segments, t.valid_segments) == (4, 4 - holey)
+    assert np.isfinite(t.mpd)
+    if caution:
+        assert t.note == ("MPD from 1 of 4 segments only: 3 have more than 10 % dropouts; "
+                          "use a scan with fewer dropouts or raise max_segment_dropout")
+    else:
+        assert t.note == ""

@@ -116,3 +116,20 @@ def test_help_documents_every_option(module):
 def test_usage_error_is_one_line_no_traceback(module):
     res = run_cli("--spacing", "abc", "x.csv", module=module)
     assert res.returncode == 2 and "Traceback" not in res.stderr
+
+
+def test_mpd_from_few_segments_is_a_warning_line(capsys):
+    """Chipseal at the default spike threshold: station 1 keeps 3 of its 18 segments. The
+    MPD is printed, and a warning line says from how many segments, why and what to do."""
+    station_1 = captif_paths()["station_1"]
+    assert main([str(station_1)]) == 0
+    out, err = capsys.readouterr()
+    assert_in(out, "3/18")
+    assert err.count("\n") == 1
+    assert_in(err, "warning: ", "station_1.dat: MPD from 3 of 18 segments only: 15 have more "
+              "than 5 % spikes (alpha = 3)", "raise --spike-alpha (--spike-alpha 6 for "
+              "chipseal)")
+    assert main([str(station_1), "--spike-alpha", "6"]) == 0
+    out, err = capsys.readouterr()
+    assert_in(out, "16/18")
+    assert err == ""

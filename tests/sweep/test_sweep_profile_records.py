@@ -124,7 +124,7 @@ def test_texture_note_names_the_cause_not_a_generic_spike_hint(tmp_path):
     assert np.isnan(ds.mpd.values).all()
     assert_in(note["short"], "MPD undefined: 0 of 0 segments valid: the profile is 90 mm "
                              "long, shorter than one 100 mm segment of ISO 13473-1")
-    assert_in(note["holey"], "MPD undefined: 0 of 2 segments valid: 2 more than 10 % "
+    assert_in(note["holey"], "MPD undefined: 0 of 2 segments valid: 2 have more than 10 % "
                              "dropouts; use a scan with fewer dropouts")
     for p in ("short", "holey"):  # spikes are not the cause: no hint about them
         assert "spike" not in note[p], note[p]
