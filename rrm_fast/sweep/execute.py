@@ -387,15 +387,25 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 86400:.1f} days"
 
 
+_compile_said = threading.Event()  # the notice is given once per process
+
+
+def _say_compiling(log):
+    if not _compile_said.is_set():
+        _compile_said.set()
+        log(COMPILE_NOTICE)
+
+
 @contextlib.contextmanager
 def _compile_notice(log):
     """Say what a silent wait is if what runs inside takes over COMPILE_NOTICE_SECONDS:
     the first load of the compiled kernels after an install compiles them (about 6 s for
-    the one-cell kernel, 16 s for the batched one on this project's 2-core VM)."""
+    the one-cell kernel, 16 s for the batched one on this project's 2-core VM). Once per
+    process: the notice's "up to about half a minute" is for both."""
     if log is None:
         yield
         return
-    timer = threading.Timer(COMPILE_NOTICE_SECONDS, log, args=(COMPILE_NOTICE,))
+    timer = threading.Timer(COMPILE_NOTICE_SECONDS, _say_compiling, args=(log,))
     timer.daemon = True
     timer.start()
     try:

@@ -7,6 +7,7 @@ a run would do with it; the estimate says what it covers.
 
 import copy
 import importlib
+import threading
 import time
 
 import numpy as np
@@ -160,6 +161,7 @@ def test_a_kernel_load_that_waits_on_numba_says_so(small_config, tmp_path, write
     # the first run after an install compiles the kernels for ~20 s under a 0 % bar
     ex = importlib.import_module("rrm_fast.sweep.execute")  # (sweep.execute: the function)
     monkeypatch.setattr(ex, "COMPILE_NOTICE_SECONDS", 0.05)
+    monkeypatch.setattr(ex, "_compile_said", threading.Event())  # as in a new process
     warm = ex._warm_here
     probe = ex._probe
 
@@ -178,8 +180,8 @@ def test_a_kernel_load_that_waits_on_numba_says_so(small_config, tmp_path, write
     a, _ = two_configs(small_config, tmp_path)
     code, _, err = cli(capsys, write_config, a, *(["--quiet"] if quiet else []))
     assert code == 0
-    # once for the probe's kernel while planning, once for the batched one
-    assert squash(err).count(squash(ex.COMPILE_NOTICE)) == (2 if slow and not quiet else 0)
+    # both waits (the probe's kernel while planning, then the batched one): one notice
+    assert squash(err).count(squash(ex.COMPILE_NOTICE)) == (1 if slow and not quiet else 0)
 
 
 # --- item 13: a missing qsub is reported before any progress bar -----------------------
