@@ -50,7 +50,7 @@ VARIABLES: dict[str, tuple[str, str]] = {
     "mpd_spacing": ("m", "interval MPD was computed at (ISO 13473-1)"),
     "cleaning_touched": ("1", "samples each cleaning step touched"),
     "cleaning_step": ("", "cleaning step of the profile reader"),
-    "texture_note": ("", "why a profile's texture measures are undefined or qualified"),
+    "texture_note": ("", "why a profile's texture is undefined or qualified"),
     "error": ("", "error of a failed cell, 'Class: message'"),
     "warning": ("", "warnings of a cell, joined with '; '"),
     "error_type": ("", "exception class of a failed cell"),
