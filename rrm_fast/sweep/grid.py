@@ -2,9 +2,10 @@
 
 A *cell* is one kernel call: one profile and one value of every parameter except
 ``mu_loc``, which the kernel evaluates for all its values in the same pass. Cells are
-numbered in C order over the grid dims ``(profile, *axes)``; a *task* is a run of
-consecutive cells of one profile, batched until its estimated cost reaches a target, and
-carries the profile heights themselves (no file paths), so a worker on another machine
+numbered in C order over the grid dims ``(profile, *axes)``; a *task* is a run of cells
+of one profile, consecutive in the task order (:func:`task_order`: the axes a batch of the
+kernel can mix, C and speed, innermost), batched until its estimated cost reaches a
+target, and carries the profile heights themselves (no file paths), so a worker on another machine
 needs no shared disk. :func:`compute_cells` is what a worker runs; it imports the
 physics only.
 
@@ -129,7 +130,8 @@ class Axis:
 
 @dataclass(frozen=True)
 class Task:
-    """A batch of consecutive cells of one profile."""
+    """A batch of cells of one profile, consecutive in :func:`task_order` (``cells``
+    ascending)."""
 
     task_id: int
     profile: int
@@ -629,15 +631,46 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
     return costs, Rejected(grid, kind)
 
 
+# Axes whose values the lanes of one batched kernel call may differ in (per-lane beta, A
+# and warm start) and that enter no window: cells that differ only in them can share a
+# batch (model.batch_groups). K and load change the window unless K_static and
+# contact_length are given, so they are not here.
+LANE_AXES = ("C", "speed")
+
+
+def task_order(grid: Grid, cells) -> np.ndarray:
+    """``cells`` (sorted flat indices) in the order tasks take them: by profile, then the
+    axes that are not :data:`LANE_AXES` in grid order, then those.
+
+    Cells that can share a batch of the kernel are then neighbours, whatever the order of
+    the config's sweep axes: with ``C`` outside ``K``, consecutive cells change K, hence
+    the window, every step, and each task's cells of one window were too few to fill the
+    batch's lanes (the benchmark suite's grid, C before K: 1522 batches' worth of kernel
+    work for its 10,080 cells in grid order, 1296 in this one, 1260 if every lane were
+    used). Already in that order (the lane axes innermost, or none swept) ``cells`` is
+    returned as it is.
+    """
+    cells = np.asarray(cells, dtype=np.int64)
+    dims = grid.dims
+    lane = [i for i, d in enumerate(dims) if d in LANE_AXES]
+    if not lane or lane == list(range(len(dims) - len(lane), len(dims))):
+        return cells
+    index = np.unravel_index(cells, grid.shape)
+    outer = [i for i in range(len(dims)) if i not in lane]
+    # np.lexsort sorts by its last key first: profile, the other axes, then the lane axes
+    return cells[np.lexsort([index[i] for i in reversed(outer + lane)])]
+
+
 def make_tasks(grid: Grid, cells, costs, target: float, overhead: float = 0.0) -> list[Task]:
     """Batch ``cells`` (sorted flat indices) into tasks of about ``target`` element-steps.
 
-    A task holds consecutive cells of one profile, as many as fit in ``target`` (at
-    least one: a cell costing more than ``target`` is a task alone). ``overhead`` is the
-    per-cell cost outside the kernel, in element-steps. Task ids number the tasks of this
-    call from 0. The work is one search per task, not a loop per cell.
+    A task holds cells of one profile that are consecutive in :func:`task_order`, as many
+    as fit in ``target`` (at least one: a cell costing more than ``target`` is a task
+    alone), its ``cells`` ascending. ``overhead`` is the per-cell cost outside the
+    kernel, in element-steps. Task ids number the tasks of this call from 0. The work is
+    one search per task, not a loop per cell.
     """
-    cells = np.asarray(cells, dtype=np.int64)
+    cells = task_order(grid, cells)
     tasks = []
     if cells.size == 0:
         return tasks
@@ -650,7 +683,8 @@ def make_tasks(grid: Grid, cells, costs, target: float, overhead: float = 0.0) -
     run[failing] = max(0.01 * target, overhead)
     del failing
     np.cumsum(run, out=run)
-    bounds = np.searchsorted(cells, np.arange(grid.shape[0] + 1) * per_profile)
+    # (task_order keeps the profiles in order: their runs are found as in sorted cells)
+    bounds = np.searchsorted(cells // per_profile, np.arange(grid.shape[0] + 1))
     for p, (s0, s1) in enumerate(zip(bounds[:-1], bounds[1:])):
         s = int(s0)
         while s < s1:
@@ -658,7 +692,7 @@ def make_tasks(grid: Grid, cells, costs, target: float, overhead: float = 0.0) -
             # the longest run from s whose cost stays within target (at least one cell)
             e = int(np.searchsorted(run, before + target, side="right"))
             e = min(max(e, s + 1), int(s1))
-            tasks.append(Task(len(tasks), p, cells[s:e], float(run[e - 1]) - before))
+            tasks.append(Task(len(tasks), p, np.sort(cells[s:e]), float(run[e - 1]) - before))
             s = e
     return tasks
 

@@ -371,3 +371,51 @@ def test_make_tasks_batches_as_the_greedy_loop(small_config, tmp_path):
             got = [t.cells.tolist() for t in tasks]
             assert got == greedy_tasks(p.grid, cells, p.costs, target, 2e4), target
             assert [t.task_id for t in tasks] == list(range(len(tasks)))
+
+
+def test_tasks_take_the_lane_axes_innermost(small_config, tmp_path):
+    """With C swept outside K, tasks take the cells K by K and C within (task_order), so
+    the cells of one window, which can share a batch of the kernel, are neighbours; the
+    tasks are the greedy loop's over that order, each task's cells ascending."""
+    import rrm_fast.sweep as sweep
+    from rrm_fast.sweep.grid import task_order
+
+    c = copy.deepcopy(small_config)
+    c["sweep"] = {"C": [0.0, 1e4, 3e5, 1e5], "K": [1e7, 2e8, 3e8], "mu_loc": [0.0]}
+    p = sweep.plan(sweep.load_config(c, base_dir=tmp_path), probe=False)
+    assert p.grid.dims == ("profile", "C", "K")
+    cells = np.arange(p.grid.n_cells)
+    order = task_order(p.grid, cells)
+    prof, c_i, k_i = np.unravel_index(order, p.grid.shape)
+    key = (prof * 3 + k_i) * 4 + c_i  # profile, then K, then C
+    assert np.array_equal(key, np.arange(order.size))
+    rng = np.random.default_rng(5)
+    some = np.sort(rng.choice(p.grid.n_cells, 17, replace=False))
+    assert np.array_equal(task_order(p.grid, some), order[np.isin(order, some)])
+    for target in (1.0, 3e5, 1e7, 1e12):
+        tasks = make_tasks(p.grid, cells, p.costs, target, 2e4)
+        want = greedy_tasks(p.grid, order, p.costs, target, 2e4)
+        assert [t.cells.tolist() for t in tasks] == [sorted(w) for w in want], target
+    # C innermost already: the grid order itself
+    c["sweep"] = {"K": [1e7, 2e8, 3e8], "C": [0.0, 1e4, 3e5, 1e5], "mu_loc": [0.0]}
+    q = sweep.plan(sweep.load_config(c, base_dir=tmp_path), probe=False)
+    assert np.array_equal(task_order(q.grid, cells), cells)
+
+
+def test_a_field_does_not_depend_on_the_order_of_the_sweep_axes(small_config, tmp_path):
+    """C outside K (cells reordered into tasks) and K outside C (grid order): the same
+    numbers, bit for bit, cell by cell."""
+    import rrm_fast.sweep as sweep
+
+    fields = {}
+    for name, axes in (("c_outer", ("C", "K")), ("k_outer", ("K", "C"))):
+        c = copy.deepcopy(small_config)
+        values = {"C": [0.0, 1e4, 3e5, 1e5, 2e3, 7e3], "K": [2e8, 3e8]}
+        c["sweep"] = {a: values[a] for a in axes} | {"mu_loc": [0.0, 1e-2]}
+        c["output"] = f"out/{name}.nc"
+        c["execution"] = {"scheduler": "synchronous"}
+        fields[name] = sweep.run(sweep.load_config(c, base_dir=tmp_path), fresh=True)
+    a, b = fields["c_outer"], fields["k_outer"]
+    for var in ("crr", "crr_sem", "delta_mean", "status"):
+        assert np.array_equal(a[var].transpose(*b[var].dims).values, b[var].values,
+                              equal_nan=var != "status"), var
