@@ -70,12 +70,12 @@ ISO_SPACINGS = (0.5e-3, 1.0e-3)
 #: billionth of the spacing (1e-12 m at 1 mm) are rounding (of detrending, of a mean), not
 #: texture; Rq, the RMS slope and MPD are then 0, and Rsk and Rku undefined (NaN).
 FLAT_RQ_RELATIVE = 1e-9
+#: With fewer valid segments than this share of them, MPD is kept and ``note`` says from
+#: how many and why the others failed [1] (a chipseal at the default spike threshold
+#: keeps 1 to 10 of its 18; at spike_alpha 6, 14 to 17).
+FEW_VALID = 0.5
 # Rounding of heights far from zero (an undetrended profile): Rq below this many machine
 # epsilons of the largest |z| is also flat.
-# Fewer valid segments than this share of them: MPD is kept, and ``note`` says from how
-# many and why the others failed (a chipseal at the default spike threshold keeps 1 to 10
-# of 18; at spike_alpha 6, 14 to 17).
-FEW_VALID = 0.5
 _FLAT_EPS = 1000 * np.finfo(np.float64).eps
 
 
