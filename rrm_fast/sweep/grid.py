@@ -631,16 +631,26 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
     return costs, Rejected(grid, kind)
 
 
-# Axes whose values the lanes of one batched kernel call may differ in (per-lane beta, A
-# and warm start) and that enter no window: cells that differ only in them can share a
-# batch (model.batch_groups). K and load change the window unless K_static and
-# contact_length are given, so they are not here.
+# Axes whose values the lanes of one batched kernel call may differ in (per-lane beta, A,
+# W/A and warm start) and that enter no window: cells that differ only in them can share
+# a batch (model.batch_groups). K and load enter step 1, hence the window, unless a fixed
+# K_static or contact_length takes their place there (_lane_axes).
 LANE_AXES = ("C", "speed")
+
+
+def _lane_axes(grid: Grid) -> set:
+    lane = set(LANE_AXES)
+    if grid.fixed.get("K_static") is not None:
+        lane.add("K")
+    if grid.fixed.get("contact_length") is not None:
+        lane.add("load")
+    return lane
 
 
 def task_order(grid: Grid, cells) -> np.ndarray:
     """``cells`` (sorted flat indices) in the order tasks take them: by profile, then the
-    axes that are not :data:`LANE_AXES` in grid order, then those.
+    axes that change the window in grid order, then those that do not (:data:`LANE_AXES`;
+    also K under a fixed K_static, the load under a fixed contact_length).
 
     Cells that can share a batch of the kernel are then neighbours, whatever the order of
     the config's sweep axes: with ``C`` outside ``K``, consecutive cells change K, hence
@@ -652,7 +662,8 @@ def task_order(grid: Grid, cells) -> np.ndarray:
     """
     cells = np.asarray(cells, dtype=np.int64)
     dims = grid.dims
-    lane = [i for i, d in enumerate(dims) if d in LANE_AXES]
+    lane_names = _lane_axes(grid)
+    lane = [i for i, d in enumerate(dims) if d in lane_names]
     if not lane or lane == list(range(len(dims) - len(lane), len(dims))):
         return cells
     index = np.unravel_index(cells, grid.shape)

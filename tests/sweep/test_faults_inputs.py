@@ -402,6 +402,39 @@ def test_tasks_take_the_lane_axes_innermost(small_config, tmp_path):
     assert np.array_equal(task_order(q.grid, cells), cells)
 
 
+@pytest.mark.parametrize("given,value,inner,outer", [
+    ("K_static", 3e8, "K", "load"), ("contact_length", 4e-3, "load", "K")])
+def test_an_axis_step_1_does_not_see_goes_inside(small_config, tmp_path, given, value,
+                                                 inner, outer):
+    """A given K_static takes K's place in step 1, a given contact_length the load's: the
+    cells that differ only in that axis share a window, so it goes innermost and those
+    cells share one batch. Not given, the grid order stays."""
+    import rrm_fast.sweep as sweep
+    from rrm_fast.model import batch_groups
+    from rrm_fast.sweep.grid import prepare_cell, task_order
+
+    c = copy.deepcopy(small_config)
+    c["profiles"] = c["profiles"][:1]
+    values = {"K": [1e8, 2e8, 3e8, 4e8, 5e8, 6e8], "load": [100.0, 120.0, 130.67, 150.0,
+                                                             170.0, 200.0]}
+    c["sweep"] = {inner: values[inner], outer: values[outer][:2], "mu_loc": [0.0]}
+    for fixed in (None, value):
+        c["tire"][given] = fixed
+        p = sweep.plan(sweep.load_config(c, base_dir=tmp_path), probe=False)
+        assert p.grid.dims == ("profile", inner, outer)
+        cells = np.arange(p.grid.n_cells)
+        order = task_order(p.grid, cells)
+        if fixed is None:
+            assert np.array_equal(order, cells)
+            continue
+        _, i_in, i_out = np.unravel_index(order, p.grid.shape)
+        assert np.array_equal(i_out * 6 + i_in, np.arange(order.size))
+        prof = p.grid.profiles[0].profile
+        setups = [prepare_cell(prof.z, prof.dx, params)
+                  for params in p.grid.cell_params(order[:6])]  # one outer value
+        assert batch_groups(setups) == [list(range(6))]
+
+
 def test_a_field_does_not_depend_on_the_order_of_the_sweep_axes(small_config, tmp_path):
     """C outside K (cells reordered into tasks) and K outside C (grid order): the same
     numbers, bit for bit, cell by cell."""
