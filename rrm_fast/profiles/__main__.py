@@ -27,7 +27,7 @@ from rrm_fast.errors import ProfileError, RRMError, RRMWarning
 from rrm_fast.profiles import naming
 from rrm_fast.profiles.clean import LOUD_FRACTION, CleaningOptions
 from rrm_fast.profiles.io import CAPTIF_PLATE_THRESHOLD, MAX_FILE_BYTES, UNITS, load_profile
-from rrm_fast.profiles.texture import FEW_VALID, _interval, texture_measures
+from rrm_fast.profiles.texture import FEW_VALID, _interval, few_valid, texture_measures
 
 __all__ = ["main", "build_parser", "measure_file", "cleaning_options", "check_options", "EXIT_OK",
            "EXIT_FAILED",
@@ -285,7 +285,7 @@ def main(argv=None) -> int:
         elif r["mpd_mm"] is None:
             _say("error", r["file"], r["note"])
         elif r["note"]:
-            few = r["valid_segments"] < FEW_VALID * r["n_segments"]
+            few = few_valid(r["valid_segments"], r["n_segments"])
             _say("warning" if few else "note", r["file"], r["note"])
     if args.json:
         print(json.dumps(records, indent=2, allow_nan=False))

@@ -236,7 +236,7 @@ def texture_measures(
         if not valid.any():
             notes.append("MPD undefined: " + _no_segment_reason(
                 profile, chain, spike_alpha, max_segment_dropout, max_segment_spikes))
-        elif np.count_nonzero(valid) < FEW_VALID * valid.size:
+        elif few_valid(np.count_nonzero(valid), valid.size):
             notes.append(
                 f"MPD from {np.count_nonzero(valid)} of {valid.size} segments only: "
                 + _invalid_segments(chain, spike_alpha, max_segment_dropout,
@@ -270,6 +270,12 @@ def texture_measures(
         band_levels=tuple(float(v) for v in lv),
         note="; ".join(notes),
     )
+
+
+def few_valid(valid_segments: int, n_segments: int) -> bool:
+    """Whether an MPD from ``valid_segments`` of ``n_segments`` (at least one) is from fewer
+    than :data:`FEW_VALID` of them: ``note`` then says so."""
+    return 0 < valid_segments < FEW_VALID * n_segments
 
 
 def detail_spacing(profile: Profile) -> float:
