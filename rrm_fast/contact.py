@@ -155,6 +155,12 @@ def contact_window(radius, width, load, K_static, dx, geometry="deformed", conta
                 "or a shorter contact_length."
             )
         half_slots = int(math.floor(half))
+        if half_slots * dx >= radius:  # (before h: beyond the tire its height is NaN)
+            raise ParameterError(
+                f"contact_length = {contact_length!r} m gives a half window k_a dx = "
+                f"{half_slots * dx!r} m >= radius = {radius!r} m: the contact cannot reach "
+                "beyond the tire. Give a contact_length below the tire diameter."
+            )
     xi = np.arange(-half_slots, half_slots + 1) * dx
     if geometry == "circle":
         h = undeformed_height(xi, radius)

@@ -322,19 +322,23 @@ def window_for(dx, *, radius, width, load, K, K_static, geometry, contact_length
             + (" or a longer contact_length." if contact_length is not None
                else ", a softer K_static or a larger load.")
         )
-    if k_a * dx >= radius:
-        raise ParameterError(
-            f"contact_length = {contact_length!r} m gives a half window k_a dx = {k_a * dx!r} m "
-            f">= radius = {radius!r} m: the contact cannot reach beyond the tire. "
-            "Give a contact_length below the tire diameter."
-        )
     return window
 
 
+def window_inputs(K_static, contact_length) -> tuple:
+    """The parameters step 1 reads besides dx (:func:`window_for`): not the load, width,
+    K or K_static under a given contact_length, not K under a given K_static."""
+    if contact_length is not None:
+        return ("radius", "geometry", "contact_length")
+    return ("radius", "width", "load", "K" if K_static is None else "K_static", "geometry")
+
+
 def window_key(dx, params):
-    """What the window depends on: cells sharing it share step 1."""
-    return (dx, params["radius"], params["width"], params["load"], params["K"],
-            params["K_static"], params["geometry"], params["contact_length"])
+    """What the window depends on, and nothing else: cells with one key share step 1
+    (its window, or its error), and cells that differ in a parameter it does not read
+    share it. K_static = K and K_static not given have one key."""
+    names = window_inputs(params["K_static"], params["contact_length"])
+    return (dx,) + tuple(params[n] for n in names)
 
 
 def plan_cell(n_samples, dx, params, window=None, taus=()):
@@ -350,7 +354,7 @@ def plan_cell(n_samples, dx, params, window=None, taus=()):
         Checked parameters (:func:`check_parameters`).
     window : Window, optional
         The cell's step-1 window when the caller has it already (cells that share
-        :func:`_window_key` share it).
+        :func:`window_key` share it).
     taus : sequence of float, optional
         Relaxation times tau_i [s] of the Maxwell arms at the temperature (the longest
         sets the warm-up); ``params["C"]`` is then the dashpot at the temperature.

@@ -87,6 +87,10 @@ def test_contact_too_short_and_warning(call):
 def test_contact_beyond_the_tire(call):
     with raises(ParameterError, "cannot reach beyond the tire"):
         call(z=np.zeros(5000), contact_length=0.06)
+    with warnings.catch_warnings():  # said before the circle's heights beyond R are formed
+        warnings.simplefilter("error")
+        with raises(ParameterError, "cannot reach beyond the tire"):
+            call(z=np.zeros(5000), contact_length=0.06, geometry="circle")
     with raises(ParameterError, "flattens the whole tire section"):
         call(load=1e6)
 

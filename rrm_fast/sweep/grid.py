@@ -633,24 +633,32 @@ def estimate_costs(grid: Grid) -> tuple[np.ndarray, Rejected]:
 
 # Axes whose values the lanes of one batched kernel call may differ in (per-lane beta, A,
 # W/A and warm start) and that enter no window: cells that differ only in them can share
-# a batch (model.batch_groups). K and load enter step 1, hence the window, unless a fixed
-# K_static or contact_length takes their place there (_lane_axes).
+# a batch (model.batch_groups). K, K_static, the load and the width join them where no
+# cell's step 1 reads them (_lane_axes, model.window_inputs).
 LANE_AXES = ("C", "speed")
 
 
 def _lane_axes(grid: Grid) -> set:
-    lane = set(LANE_AXES)
-    if grid.fixed.get("K_static") is not None:
-        lane.add("K")
-    if grid.fixed.get("contact_length") is not None:
-        lane.add("load")
-    return lane
+    """:data:`LANE_AXES`, and the window parameters that no cell's window reads: K under
+    a K_static given in every cell; K, K_static, the load and the width under a
+    contact_length given in every cell."""
+    from rrm_fast.model import window_inputs
+
+    where = grid.axis_of()
+
+    def values(name):
+        return set(grid.axes[where[name] - 1].params[name]) if name in where else {
+            grid.fixed.get(name)}
+
+    read = {n for k_static in values("K_static") for length in values("contact_length")
+            for n in window_inputs(k_static, length)}
+    return set(LANE_AXES) | {n for n in ("K", "K_static", "load", "width") if n not in read}
 
 
 def task_order(grid: Grid, cells) -> np.ndarray:
     """``cells`` (sorted flat indices) in the order tasks take them: by profile, then the
-    axes that change the window in grid order, then those that do not (:data:`LANE_AXES`;
-    also K under a fixed K_static, the load under a fixed contact_length).
+    axes that change the window in grid order, then those that do not (:data:`LANE_AXES`,
+    and the window parameters no cell's step 1 reads: :func:`_lane_axes`).
 
     Cells that can share a batch of the kernel are then neighbours, whatever the order of
     the config's sweep axes: with ``C`` outside ``K``, consecutive cells change K, hence

@@ -8,6 +8,7 @@ of 1e6 cells, which is allowed, whose dry run must answer in seconds.
 """
 
 import copy
+import itertools
 import re
 import subprocess
 import sys
@@ -403,12 +404,14 @@ def test_tasks_take_the_lane_axes_innermost(small_config, tmp_path):
 
 
 @pytest.mark.parametrize("given,value,inner,outer", [
-    ("K_static", 3e8, "K", "load"), ("contact_length", 4e-3, "load", "K")])
+    ("K_static", 3e8, "K", "load"), ("contact_length", 4e-3, "load", "radius"),
+    ("contact_length", 4e-3, "K", "radius"), ("contact_length", 4e-3, "width", "radius")])
 def test_an_axis_step_1_does_not_see_goes_inside(small_config, tmp_path, given, value,
                                                  inner, outer):
-    """A given K_static takes K's place in step 1, a given contact_length the load's: the
-    cells that differ only in that axis share a window, so it goes innermost and those
-    cells share one batch. Not given, the grid order stays."""
+    """A given K_static takes K's place in step 1, a given contact_length that of the
+    load, the width, K and K_static: the cells that differ only in that axis share a
+    window, so it goes innermost and those cells share one batch. Not given, the grid
+    order stays."""
     import rrm_fast.sweep as sweep
     from rrm_fast.model import batch_groups
     from rrm_fast.sweep.grid import prepare_cell, task_order
@@ -416,7 +419,8 @@ def test_an_axis_step_1_does_not_see_goes_inside(small_config, tmp_path, given, 
     c = copy.deepcopy(small_config)
     c["profiles"] = c["profiles"][:1]
     values = {"K": [1e8, 2e8, 3e8, 4e8, 5e8, 6e8], "load": [100.0, 120.0, 130.67, 150.0,
-                                                             170.0, 200.0]}
+                                                             170.0, 200.0],
+              "width": [0.04, 0.05, 0.06, 0.07, 0.08, 0.09], "radius": [0.029, 0.035]}
     c["sweep"] = {inner: values[inner], outer: values[outer][:2], "mu_loc": [0.0]}
     for fixed in (None, value):
         c["tire"][given] = fixed
@@ -433,6 +437,29 @@ def test_an_axis_step_1_does_not_see_goes_inside(small_config, tmp_path, given, 
         setups = [prepare_cell(prof.z, prof.dx, params)
                   for params in p.grid.cell_params(order[:6])]  # one outer value
         assert batch_groups(setups) == [list(range(6))]
+
+
+def test_cells_differing_in_width_load_and_k_under_a_contact_length_equal_simulate(
+        small_config, tmp_path):
+    """Under a given contact_length every cell of the profile shares one window, so that
+    cells of different width, load and K step together as the lanes of one batch: each
+    equals simulate, bit for bit."""
+    import rrm_fast.sweep as sweep
+
+    c = copy.deepcopy(small_config)
+    c["profiles"] = c["profiles"][:1]
+    c["tire"]["contact_length"] = 4e-3
+    c["sweep"] = {"width": [0.04, 0.06, 0.09], "load": [100.0, 150.0], "K": [2e8, 4e8],
+                  "mu_loc": [0.0, 1e-2]}
+    ds = sweep.run(sweep.load_config(c, base_dir=tmp_path))
+    prof = sweep.plan(sweep.load_config(c, base_dir=tmp_path), probe=False).grid.profiles[0]
+    p = prof.profile
+    for width, load, K in itertools.product(*(ds[d].values for d in ("width", "load", "K"))):
+        tire = dict(c["tire"], width=float(width), load=float(load))
+        ref = rrm_fast.simulate(p.z, p.dx, **tire, K=float(K), C=1e4, mu_loc=[0.0, 1e-2])
+        cell = ds.sel(width=width, load=load, K=K).isel(profile=0)
+        for var in ("crr", "crr_std", "crr_sem", "crr_dissipation", "contact_fraction"):
+            np.testing.assert_array_equal(cell[var].values, ref[var].values, err_msg=var)
 
 
 def test_a_field_does_not_depend_on_the_order_of_the_sweep_axes(small_config, tmp_path):
