@@ -44,6 +44,7 @@ __all__ = ["PLOTS", "default_cell", "cell_defaults", "save", "crr_mpd", "crr_tex
            "contact", "crr_series"]
 
 FORMATS = ("png", "svg")
+PANEL_TITLE_CHARS = 58  # a line of a crr-params panel's title (4.6 in at 8 pt)
 
 # How parameters read on axes and in titles: symbol, unit as printed.
 _LABELS = {
@@ -167,7 +168,7 @@ def _select(ds, cell):
     return analysis.select_cell(out, cell)
 
 
-def _title_of(ds, cell, skip=()):
+def _title_of(ds, cell, skip=(), width=None):
     parts = []
     if ds.attrs.get("rubber"):  # the compound of a rubber-model sweep (RUBBERS name)
         parts.append(f"rubber {ds.attrs['rubber']}")
@@ -189,7 +190,26 @@ def _title_of(ds, cell, skip=()):
             continue
         parts.append(_value(name, float(one[name]) if np.ndim(one[name]) == 0
                             and analysis.is_numeric(one[name]) else value))
-    return ", ".join(parts)
+    return _lines(parts, width) if width else ", ".join(parts)
+
+
+def _shown(text):
+    """About how many characters ``text`` shows: its mathtext markup left out, a command
+    such as \\mu one character."""
+    return len(re.sub(r"\\[A-Za-z]+", "c", text)) - sum(text.count(c) for c in "${}^_")
+
+
+def _lines(parts, width):
+    """``parts`` joined by ", ", a new line before a part that would take the line past
+    ``width`` shown characters."""
+    lines = [parts[0]] if parts else [""]
+    for part in parts[1:]:
+        if _shown(lines[-1]) + 2 + _shown(part) > width:
+            lines[-1] += ","
+            lines.append(part)
+        else:
+            lines[-1] += ", " + part
+    return "\n".join(lines)
 
 
 def save(fig, path, formats=FORMATS) -> list[Path]:
@@ -461,7 +481,7 @@ def crr_parameters(ds, sel=None, *, parameters=None, path=None):
             ax.xaxis.set_major_locator(MaxNLocator(nbins=5))
         ax.set_xlabel(_label(p))
         ax.set_ylabel("Crr")
-        ax.set_title(_title_of(ds, others), fontsize=8)
+        ax.set_title(_title_of(ds, others, width=PANEL_TITLE_CHARS), fontsize=8)
         ax.grid(alpha=0.3, which="both")
     for ax in axes.ravel()[n:]:
         ax.set_visible(False)

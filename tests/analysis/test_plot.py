@@ -47,6 +47,30 @@ def test_crr_parameters(planted, tmp_path):
     written(tmp_path / "params")
 
 
+def test_crr_parameters_panel_titles_stay_over_their_panels(ws_fixed):
+    """A panel's title names every other parameter: on one line it ran into the next
+    panel's title. It wraps at a comma; drawn, no two titles overlap."""
+    from synthetic_results import PROFILES, layout
+
+    axes = {"K": np.geomspace(1e8, 1e9, 3), "C": np.array([0.0, 1e4]),
+            "load": np.array([100.0, 150.0]), "width": np.array([0.04, 0.06]),
+            "speed": np.array([4.31, 10.0]), "mu_loc": np.array([1e-3])}
+    shape = (len(PROFILES),) + tuple(v.size for v in axes.values())
+    crr = 0.01 + np.linspace(0.0, 0.01, np.prod(shape)).reshape(shape)
+    ds = layout(crr, axes, PROFILES, {"mpd": np.linspace(3e-4, 9e-4, len(PROFILES))},
+                [np.zeros(10) for _ in PROFILES], 1e-4,
+                fixed={k: v for k, v in ws_fixed.items() if k not in axes})
+    fig = plot.crr_parameters(ds, {"mu_loc": 1e-3})
+    fig.canvas.draw()
+    shown = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(shown) == 5
+    boxes = [ax.title.get_window_extent() for ax in shown]
+    for i, a in enumerate(boxes):
+        assert a.width <= shown[i].get_window_extent().width * 1.1, shown[i].get_title()
+        for b in boxes[i + 1:]:
+            assert not a.overlaps(b), (a, b)
+
+
 def test_contact_recomputes_from_stored_heights(simulated, tmp_path):
     plot.contact(simulated, "rough", {"K": 2e8, "C": 5e3}, step=400, path=tmp_path / "contact")
     written(tmp_path / "contact")
