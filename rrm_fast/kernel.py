@@ -581,43 +581,103 @@ def _window_dot(x, y):
     return _hsum(s0 + s1)
 
 
-@njit(nogil=True)
-def _window_tangential(force, phi, first, sums):
-    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
+def _mu_pass_of(k):
+    """The pass over the window for mu q..q+k-1 (2 <= k <= 6), ``k`` a constant of the
+    compiled function: 2 k accumulator chains, the forces read once for all k.
 
-    ``first`` is the column of the window's first road sample in the factor table.
-    Four mu values share each pass over the forces; sums[0] is left to the caller, which
-    fuses it with the update.
+    ``phif`` is the factor table flat (row q from q * ``stride``): a slice of the 2-D
+    table per mu and step cost more than a short pass's FMAs.
     """
-    n = force.shape[0]
-    n_mu = phi.shape[0]
-    zero = _splat4(0.0)
-    q = 1
-    while q + 4 <= n_mu:
-        p0 = phi[q, first:first + n]
-        p1 = phi[q + 1, first:first + n]
-        p2 = phi[q + 2, first:first + n]
-        p3 = phi[q + 3, first:first + n]
-        a0, b0, a1, b1, a2, b2, a3, b3 = zero, zero, zero, zero, zero, zero, zero, zero
+
+    @njit(nogil=True, inline="always")
+    def mu_pass(force, phif, stride, first, q, sums):
+        n = force.shape[0]
+        zero = _splat4(0.0)
+        o0 = q * stride + first
+        o1, o2, o3, o4, o5 = o0 + stride, o0 + 2 * stride, o0 + 3 * stride, \
+            o0 + 4 * stride, o0 + 5 * stride  # (those past k not read)
+        a0, b0, a1, b1, a2, b2 = zero, zero, zero, zero, zero, zero
+        a3, b3, a4, b4, a5, b5 = zero, zero, zero, zero, zero, zero
         for i in range(0, n, CLASSES):
             f = _load4(force, i)
             g = _load4(force, i + 4)
-            a0 = _fma(f, _load4(p0, i), a0)
-            b0 = _fma(g, _load4(p0, i + 4), b0)
-            a1 = _fma(f, _load4(p1, i), a1)
-            b1 = _fma(g, _load4(p1, i + 4), b1)
-            a2 = _fma(f, _load4(p2, i), a2)
-            b2 = _fma(g, _load4(p2, i + 4), b2)
-            a3 = _fma(f, _load4(p3, i), a3)
-            b3 = _fma(g, _load4(p3, i + 4), b3)
+            a0 = _fma(f, _load4(phif, o0 + i), a0)
+            b0 = _fma(g, _load4(phif, o0 + i + 4), b0)
+            a1 = _fma(f, _load4(phif, o1 + i), a1)
+            b1 = _fma(g, _load4(phif, o1 + i + 4), b1)
+            if k > 2:
+                a2 = _fma(f, _load4(phif, o2 + i), a2)
+                b2 = _fma(g, _load4(phif, o2 + i + 4), b2)
+            if k > 3:
+                a3 = _fma(f, _load4(phif, o3 + i), a3)
+                b3 = _fma(g, _load4(phif, o3 + i + 4), b3)
+            if k > 4:
+                a4 = _fma(f, _load4(phif, o4 + i), a4)
+                b4 = _fma(g, _load4(phif, o4 + i + 4), b4)
+            if k > 5:
+                a5 = _fma(f, _load4(phif, o5 + i), a5)
+                b5 = _fma(g, _load4(phif, o5 + i + 4), b5)
         sums[q] = _hsum(a0 + b0)
         sums[q + 1] = _hsum(a1 + b1)
-        sums[q + 2] = _hsum(a2 + b2)
-        sums[q + 3] = _hsum(a3 + b3)
-        q += 4
-    while q < n_mu:
-        sums[q] = _window_dot(force, phi[q, first:first + n])
-        q += 1
+        if k > 2:
+            sums[q + 2] = _hsum(a2 + b2)
+        if k > 3:
+            sums[q + 3] = _hsum(a3 + b3)
+        if k > 4:
+            sums[q + 4] = _hsum(a4 + b4)
+        if k > 5:
+            sums[q + 5] = _hsum(a5 + b5)
+
+    return mu_pass
+
+
+_mu_pass2, _mu_pass3, _mu_pass4, _mu_pass5, _mu_pass6 = (_mu_pass_of(k) for k in range(2, 7))
+MAX_PASS = 6  # mu per pass: 12 accumulators, the two force vectors, 16 AVX2 registers
+
+
+@njit(nogil=True)
+def _mu_passes(n_mu):
+    """(passes, size, longer) for mu 1..n_mu-1: as few passes of at most MAX_PASS mu as
+    can hold them, of ``size`` mu, the first ``longer`` of them one more.
+
+    Two FMA pipes of latency 4 need eight chains in flight, so a pass of k < 4 mu costs
+    about as much as one of four: the old split into passes of four and single dots
+    (ten mu: 4 + 4 + 1) took a third longer than 5 + 4. Formed once per kernel call:
+    the integer divisions cost a pass's worth per step.
+    """
+    rest = n_mu - 1
+    passes = -(-rest // MAX_PASS) if rest > 0 else 0
+    if passes == 0:
+        return 0, 0, 0
+    return passes, rest // passes, rest % passes
+
+
+@njit(nogil=True)
+def _window_tangential(force, phi, phif, stride, passes, first, sums):
+    """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
+
+    ``first`` is the column of the window's first road sample in the factor table
+    ``phi`` (``phif``: the same table flat, rows ``stride`` apart); ``passes`` is
+    :func:`_mu_passes`. Each pass reads the forces once for its mu values. sums[0] is
+    left to the caller, which fuses it with the update.
+    """
+    n_pass, size, longer = passes
+    q = 1
+    for j in range(n_pass):
+        k = size + 1 if j < longer else size
+        if k == 6:
+            _mu_pass6(force, phif, stride, first, q, sums)
+        elif k == 5:
+            _mu_pass5(force, phif, stride, first, q, sums)
+        elif k == 4:
+            _mu_pass4(force, phif, stride, first, q, sums)
+        elif k == 3:
+            _mu_pass3(force, phif, stride, first, q, sums)
+        elif k == 2:
+            _mu_pass2(force, phif, stride, first, q, sums)
+        else:
+            sums[q] = _window_dot(force, phi[q, first:first + force.shape[0]])
+        q += k
 
 
 # --- the averaging sums (MODEL.md "Averaging", "Energy audit") --------------------------
@@ -767,6 +827,8 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
     sums = np.empty(n_mu)
     # Eq. 2 factors of the road samples the next `chunk` steps meet, from sample `start`
     phi = np.empty((n_mu, chunk + n_pad - 1))
+    phif, phi_stride = phi.reshape(-1), phi.shape[1]  # (a view: filled with phi)
+    mu_passes = _mu_passes(n_mu)
     locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
     # Crr_n and lock counts of the block, step-major, copied to the (mu, step) outputs
     # when the block ends: one write stream instead of two per mu value
@@ -817,7 +879,7 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
             contact_t[n] = contact
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
         sums[0] = acc0
-        _window_tangential(force, phi, o, sums)
+        _window_tangential(force, phi, phif, phi_stride, mu_passes, o, sums)
         for q in range(n_mu):
             n_locked = 0
             if locked[q, o + n_slots] != locked[q, o]:
@@ -984,6 +1046,8 @@ def _roll_arms(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, half_slots
     force = np.empty(n_pad)
     sums = np.empty(n_mu)
     phi = np.empty((n_mu, chunk + n_pad - 1))
+    phif, phi_stride = phi.reshape(-1), phi.shape[1]  # (a view: filled with phi)
+    mu_passes = _mu_passes(n_mu)
     locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
     c_w_v = _splat4(c_w)
     area_v = _splat4(area)
@@ -1022,7 +1086,7 @@ def _roll_arms(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, half_slots
         arms_t[n] = arm_loss
         arms_stored_t[n] = arm_stored
         sums[0] = acc
-        _window_tangential(force, phi, o, sums)
+        _window_tangential(force, phi, phif, phi_stride, mu_passes, o, sums)
         for q in range(n_mu):
             n_locked = 0
             if locked[q, o + n_slots] != locked[q, o]:

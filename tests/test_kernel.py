@@ -119,7 +119,8 @@ def test_kernel_matches_numpy_version(seed, kinematics, geometry, grooves, dampi
     C = damping * K * dx / speed * float(rng.uniform(1, 10))
     width = float(rng.uniform(0.02, 0.2))
     params = dict(radius=radius, width=width, speed=speed, K=K, C=C,
-                  mu_loc=list(rng.uniform(0, 0.05, size=3)) + [0.0],
+                  # 1-13 mu: every split of mu 1.. into the one-cell kernel's passes
+                  mu_loc=list(rng.uniform(0, 0.05, size=int(rng.integers(0, 13)))) + [0.0],
                   kinematics=kinematics, geometry=geometry)
     half = int(rng.integers(4, 30))
     if given_length:

@@ -83,7 +83,8 @@ def test_arms_kernel_matches_the_numpy_version(seed, kinematics, geometry, groov
     params = dict(radius=float(rng.uniform(0.05, 0.3)), width=0.1, speed=speed, K=K,
                   C=damping * K * dt * float(rng.uniform(0.5, 3)),
                   load=float(rng.uniform(10, 2000)), contact_length=2 * half * dx,
-                  mu_loc=[0.0, float(rng.uniform(0, 0.05))], kinematics=kinematics,
+                  mu_loc=[0.0] + list(rng.uniform(0, 0.05, int(rng.integers(1, 12)))),
+                  kinematics=kinematics,
                   geometry=geometry, prony=prony)
     if grooves:
         params.update(groove_pitch=dx * int(rng.integers(5, 15)), groove_width=dx)
