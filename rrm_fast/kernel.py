@@ -307,13 +307,18 @@ def _friction_factors(z, dx, mu, start, phi, locked):
     lock count costs two reads.
     """
     m = z.shape[0]
+    slope = np.zeros(phi.shape[1])  # once per sample, not per mu (a division each)
+    for i in range(phi.shape[1]):
+        j = start + i
+        if 0 < j < m - 1:
+            slope[i] = (z[j + 1] - z[j - 1]) / (2.0 * dx)
     for q in range(mu.shape[0]):
         locked[q, 0] = 0
         count = 0
         for i in range(phi.shape[1]):
             j = start + i
             if 0 < j < m - 1:
-                s = (z[j + 1] - z[j - 1]) / (2.0 * dx)
+                s = slope[i]
                 den = 1.0 - mu[q] * s
                 if den > 0.0:
                     phi[q, i] = (s + mu[q]) / den
