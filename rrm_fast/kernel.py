@@ -1452,24 +1452,26 @@ def _batch_dot(force, y, part):
 def _class_pass_of(five):
     """The pass over class r for mu q..q+3, and q+4 if ``five``: ten accumulator chains
     fill the 16 AVX2 registers. Class r's factors are one run of ``phid``
-    (:func:`_deinterleave`). ``five`` is a constant of the compiled function."""
+    (:func:`_deinterleave`), read flat (``phidf``, rows of ``cols``): a slice of the 3-D
+    table per mu and pass cost a share of the pass. ``five`` is a constant of the
+    compiled function."""
 
     @njit(nogil=True, inline="always")
-    def class_pass(force, phid, q, k, j0, at, n_rows, r, part):
+    def class_pass(force, phidf, cols, q, k, j0, at, n_rows, r, part):
         b = BATCH
         zero = _splatb(0.0)
-        p0, p1 = phid[q, k, j0:j0 + n_rows], phid[q + 1, k, j0:j0 + n_rows]
-        p2, p3 = phid[q + 2, k, j0:j0 + n_rows], phid[q + 3, k, j0:j0 + n_rows]
-        p4 = phid[q + 4 if five else q, k, j0:j0 + n_rows]  # (not read without five)
+        o0 = (q * CLASSES + k) * cols + j0
+        row = CLASSES * cols  # from mu q to q + 1, the same class
+        o1, o2, o3, o4 = o0 + row, o0 + 2 * row, o0 + 3 * row, o0 + 4 * row
         s0, s1, s2, s3, s4 = zero, zero, zero, zero, zero
         for m in range(n_rows):
             f = _loadb(force, at + m * b)
-            s0 = _fma(f, _splatb(_at(p0, m)), s0)
-            s1 = _fma(f, _splatb(_at(p1, m)), s1)
-            s2 = _fma(f, _splatb(_at(p2, m)), s2)
-            s3 = _fma(f, _splatb(_at(p3, m)), s3)
+            s0 = _fma(f, _splatb(_at(phidf, o0 + m)), s0)
+            s1 = _fma(f, _splatb(_at(phidf, o1 + m)), s1)
+            s2 = _fma(f, _splatb(_at(phidf, o2 + m)), s2)
+            s3 = _fma(f, _splatb(_at(phidf, o3 + m)), s3)
             if five:
-                s4 = _fma(f, _splatb(_at(p4, m)), s4)
+                s4 = _fma(f, _splatb(_at(phidf, o4 + m)), s4)
         _store(part, (q * CLASSES + r) * b, s0)
         _store(part, ((q + 1) * CLASSES + r) * b, s1)
         _store(part, ((q + 2) * CLASSES + r) * b, s2)
@@ -1496,7 +1498,7 @@ def _deinterleave(phi, phid):
 
 
 @njit(nogil=True)
-def _batch_tangential(force, phi, phid, o, part, out):
+def _batch_tangential(force, phi, phidf, cols, o, part, out):
     """out[q * B:(q + 1) * B] = per cell sum_i F_i phi[q, o + i] for q >= 1.
 
     The forces [slots x cells] against the factors [slots x mu]. With 32 vector registers
@@ -1521,10 +1523,10 @@ def _batch_tangential(force, phi, phid, o, part, out):
             k, j0 = (o + r) % CLASSES, (o + r) // CLASSES
             q = 1
             for _ in range(n5):
-                _class_pass5(force, phid, q, k, j0, r * step, n_rows, r, part)
+                _class_pass5(force, phidf, cols, q, k, j0, r * step, n_rows, r, part)
                 q += 5
             if n4:
-                _class_pass4(force, phid, q, k, j0, r * step, n_rows, r, part)
+                _class_pass4(force, phidf, cols, q, k, j0, r * step, n_rows, r, part)
         for q in range(1, n_mu - tail):
             _store(out, q * b, _tree(part, q))
         for q in range(n_mu - tail, n_mu):
@@ -1651,6 +1653,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     # the factors of mu >= 1 per class (_deinterleave), read by the AVX2 passes only
     phid = np.zeros((n_mu if not WIDE_VECTORS and n_mu > 1 else 0, CLASSES,
                      -(-phi.shape[1] // CLASSES)))
+    phidf, cols = phid.reshape(-1), phid.shape[2]  # (a view, read flat by the passes)
     beta_v = _loadb(beta, 0)
     area_v = _loadb(area, 0)
     load_v = _loadb(load, 0)
@@ -1708,7 +1711,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
             _put(moment_t, n, n_steps, moment / load_v)
             _put(contact_t, n, n_steps, contact)
         _store(sums, 0, acc)
-        _batch_tangential(a, phi, phid, o, part, sums)
+        _batch_tangential(a, phi, phidf, cols, o, part, sums)
         n_v = _splatb(float(n))
         all_on = n > warm_last  # every lane averages, none begins now
         for q in range(n_mu):
