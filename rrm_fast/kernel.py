@@ -1714,7 +1714,20 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         _batch_tangential(a, phi, phidf, cols, o, part, sums)
         n_v = _splatb(float(n))
         all_on = n > warm_last  # every lane averages, none begins now
-        for q in range(n_mu):
+        # Nearly every step: every lane averages, no element of the window can lock and no
+        # per-step output is kept. Then a loop with nothing but the sums: the general one
+        # below, with its lock count in the body, took ~5 % of a ten-mu batch (WS cone).
+        plain = all_on and not series
+        if plain:
+            for q in range(n_mu):
+                if locked[q, o + n_slots] != locked[q, o]:
+                    plain = False
+                    break
+        if plain:
+            for q in range(n_mu):
+                _average_lanes(red, q, _loadb(sums, q * b) / load_v, zero_v, n_v, n0_v, True,
+                               False)
+        for q in range(0 if plain else n_mu):
             x = _loadb(sums, q * b) / load_v
             n_locked = zero_v
             locked_here = locked[q, o + n_slots] != locked[q, o]
