@@ -90,9 +90,9 @@ def compare(case: str, other, rounds: int, length: float = 1.0) -> dict:
             same &= all(np.array_equal(x, y, equal_nan=True)
                         for x, y in zip(np.atleast_2d(a), np.atleast_2d(b)))
     times = {(k, t, n): [] for k in runs for t in trees for n in (1, 10)}
-    for _ in range(rounds):
+    for i in range(rounds):
         for kernel, fn in runs.items():
-            for t in trees:
+            for t in (("this", "other") if i % 2 == 0 else ("other", "this")):  # either first
                 for n_mu in (1, 10):
                     t0 = time.perf_counter()
                     fn(trees[t], cells[t, n_mu])
