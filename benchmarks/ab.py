@@ -10,8 +10,9 @@ rounds of a ratio formed within one round.
 
 Per case (1 m road, ``benchmarks.run.CASES``): the batched kernel on eight cells and the
 one-cell kernel on the first of them, each with one mu and with ten
-(``benchmarks.run.TEN_MU``); for each tree the ten/one ratio, and the ratio of the two
-trees' times. It also checks that the trees give the same averaging sums, bit for bit.
+(``benchmarks.run.TEN_MU``); for each tree the ten/one ratio (also of its fastest runs:
+a slow spell only ever slows a run down), and the ratio of the two trees' times. It also
+checks that the trees give the same averaging sums, bit for bit.
 """
 
 from __future__ import annotations
@@ -105,6 +106,8 @@ def compare(case: str, other, rounds: int, length: float = 1.0) -> dict:
             out[f"{kernel}_{t}_ten_ms"] = 1e3 * statistics.median(ten)
             out[f"{kernel}_{t}_ten_over_one"] = statistics.median(
                 [b / a for a, b in zip(one, ten)])
+            # the fastest runs: a slow spell only ever slows a run down
+            out[f"{kernel}_{t}_fastest_ten_over_one"] = min(ten) / min(one)
         for n_mu, label in ((1, "one"), (10, "ten")):
             mine, theirs = times[kernel, "this", n_mu], times[kernel, "other", n_mu]
             out[f"{kernel}_this_over_other_{label}"] = statistics.median(
@@ -116,15 +119,18 @@ def markdown(commit: str, results: list[dict]) -> str:
     lines = [f"This tree against {commit}, alternating in one process, 1 m roads (medians "
              "over the rounds of ratios formed within a round):", "",
              "| case | kernel | one mu [ms] this / other | ten mu [ms] this / other | "
-             "ten/one this | ten/one other | time this/other, one mu | ten mu | same bits |",
-             "|---|---|---|---|---|---|---|---|---|"]
+             "ten/one this | ten/one other | fastest runs' ten/one this / other | "
+             "time this/other, one mu | ten mu | same bits |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     for r in results:
         for k in ("batch", "one_cell"):
             lines.append(
                 f"| {r['case']} | {k.replace('_', '-')} | {r[f'{k}_this_one_ms']:.1f} / "
                 f"{r[f'{k}_other_one_ms']:.1f} | {r[f'{k}_this_ten_ms']:.1f} / "
                 f"{r[f'{k}_other_ten_ms']:.1f} | {r[f'{k}_this_ten_over_one']:.3f} | "
-                f"{r[f'{k}_other_ten_over_one']:.3f} | {r[f'{k}_this_over_other_one']:.3f} | "
+                f"{r[f'{k}_other_ten_over_one']:.3f} | "
+                f"{r[f'{k}_this_fastest_ten_over_one']:.3f} / "
+                f"{r[f'{k}_other_fastest_ten_over_one']:.3f} | {r[f'{k}_this_over_other_one']:.3f} | "
                 f"{r[f'{k}_this_over_other_ten']:.3f} | {'yes' if r['same_bits'] else 'no'} |")
     return "\n".join(lines)
 
