@@ -51,7 +51,14 @@ def import_commit(commit: str, where: Path):
         text = path.read_text(encoding="utf-8")
         path.write_text(imports.sub(rf"\1\2 {NAME}", text), encoding="utf-8")
     sys.path.insert(0, str(where / "lib"))
-    return importlib.import_module(f"{NAME}.model")
+    try:
+        model = importlib.import_module(f"{NAME}.model")
+    except ImportError:
+        model = None
+    if not hasattr(model, "batch_steps"):
+        raise SystemExit(f"benchmarks.ab: {commit} has no batched kernel (model.batch_steps):"
+                         " compare with benchmarks.release instead.")
+    return model
 
 
 def _one_cell(model, setup):
