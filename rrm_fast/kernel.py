@@ -647,8 +647,8 @@ def _mu_passes(n_mu):
 
     Two FMA pipes of latency 4 need eight chains in flight, so a pass of k < 4 mu costs
     about as much as one of four: the old split into passes of four and single dots
-    (ten mu: 4 + 4 + 1) took a third longer than 5 + 4. Formed once per kernel call:
-    the integer divisions cost a pass's worth per step.
+    (ten mu: 4 + 4 + 1) took the sums 1.14-1.16x as long as 5 + 4. Formed once per
+    kernel call: per step, the integer divisions cost about as much as a short pass.
     """
     rest = n_mu - 1
     passes = -(-rest // MAX_PASS) if rest > 0 else 0
