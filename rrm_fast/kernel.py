@@ -651,18 +651,18 @@ def _mu_passes(n_mu):
     kernel call: per step, the integer divisions cost about as much as a short pass.
     """
     rest = n_mu - 1
-    passes = -(-rest // MAX_PASS) if rest > 0 else 0
-    if passes == 0:
+    if rest <= 0:
         return 0, 0, 0
+    passes = -(-rest // MAX_PASS)
     return passes, rest // passes, rest % passes
 
 
 @njit(nogil=True)
-def _window_tangential(force, phi, phif, stride, passes, first, sums):
+def _window_tangential(force, phif, stride, passes, first, sums):
     """sums[q] = sum_i F_i phi[q, first + i] for q >= 1 (Eq. 2 summed as in Eq. 4).
 
-    ``first`` is the column of the window's first road sample in the factor table
-    ``phi`` (``phif``: the same table flat, rows ``stride`` apart); ``passes`` is
+    ``first`` is the column of the window's first road sample in the factor table phi,
+    here flat (``phif``, rows ``stride`` apart); ``passes`` is
     :func:`_mu_passes`. Each pass reads the forces once for its mu values. sums[0] is
     left to the caller, which fuses it with the update.
     """
@@ -681,7 +681,8 @@ def _window_tangential(force, phi, phif, stride, passes, first, sums):
         elif k == 2:
             _mu_pass2(force, phif, stride, first, q, sums)
         else:
-            sums[q] = _window_dot(force, phi[q, first:first + force.shape[0]])
+            o = q * stride + first
+            sums[q] = _window_dot(force, phif[o:o + force.shape[0]])
         q += k
 
 
@@ -884,7 +885,7 @@ def _roll(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slots, de
             contact_t[n] = contact
         # Eq. 2 and 4 for the other mu values: the forces do not depend on mu.
         sums[0] = acc0
-        _window_tangential(force, phi, phif, phi_stride, mu_passes, o, sums)
+        _window_tangential(force, phif, phi_stride, mu_passes, o, sums)
         for q in range(n_mu):
             n_locked = 0
             if locked[q, o + n_slots] != locked[q, o]:
@@ -1091,7 +1092,7 @@ def _roll_arms(z, h, h_slope, void, mu, dx, rolling, c_w, area, load, half_slots
         arms_t[n] = arm_loss
         arms_stored_t[n] = arm_stored
         sums[0] = acc
-        _window_tangential(force, phi, phif, phi_stride, mu_passes, o, sums)
+        _window_tangential(force, phif, phi_stride, mu_passes, o, sums)
         for q in range(n_mu):
             n_locked = 0
             if locked[q, o + n_slots] != locked[q, o]:
@@ -1676,6 +1677,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     warm_last = n_warm[0]
     for c in range(b):
         warm_last = max(warm_last, n_warm[c])
+    chunk_locks = True  # (set with each block of the factor table)
     for n in range(n_steps):
         first = n + 1
         last = first + n_slots
@@ -1683,6 +1685,9 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         if o == 0:
             _friction_factors(z, dx, mu, first, phi, locked)
             _deinterleave(phi, phid)
+            chunk_locks = False  # any locking sample in the table (its running counts)
+            for q in range(n_mu):
+                chunk_locks |= locked[q, locked.shape[1] - 1] != 0
         guess = d + (d - d_prev) if n > 1 else d  # as in _roll
         d_prev = d
         count, total = _batch_offsets(h, road, first, w, rolling, sample_rows, beta_v, guess,
@@ -1718,7 +1723,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
         # per-step output is kept. Then a loop with nothing but the sums: the general one
         # below, with its lock count in the body, took ~5 % of a ten-mu batch (WS cone).
         plain = all_on and not series
-        if plain:
+        if plain and chunk_locks:
             for q in range(n_mu):
                 if locked[q, o + n_slots] != locked[q, o]:
                     plain = False

@@ -639,9 +639,9 @@ LANE_AXES = ("C", "speed")
 
 
 def _lane_axes(grid: Grid) -> set:
-    """:data:`LANE_AXES`, and the window parameters that no cell's window reads: K under
-    a K_static given in every cell; K, K_static, the load and the width under a
-    contact_length given in every cell."""
+    """:data:`LANE_AXES`, and the window parameters (:data:`WINDOW_PARAMS`) that no cell's
+    window reads: K under a K_static given in every cell; K, K_static, the load and the
+    width under a contact_length given in every cell."""
     from rrm_fast.model import window_inputs
 
     where = grid.axis_of()
@@ -652,7 +652,7 @@ def _lane_axes(grid: Grid) -> set:
 
     read = {n for k_static in values("K_static") for length in values("contact_length")
             for n in window_inputs(k_static, length)}
-    return set(LANE_AXES) | {n for n in ("K", "K_static", "load", "width") if n not in read}
+    return set(LANE_AXES) | {n for n in WINDOW_PARAMS if n not in read}
 
 
 def task_order(grid: Grid, cells) -> np.ndarray:
