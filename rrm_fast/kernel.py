@@ -1452,27 +1452,26 @@ def _batch_dot(force, y, part):
 
 def _class_pass_of(five):
     """The pass over class r for mu q..q+3, and q+4 if ``five``: ten accumulator chains
-    fill the 16 AVX2 registers. Class r's factors are one run of ``phid``
-    (:func:`_deinterleave`), read flat (``phidf``, rows of ``cols``): a slice of the 3-D
-    table per mu and pass cost a share of the pass. ``five`` is a constant of the
-    compiled function."""
+    fill the 16 AVX2 registers. Row m's factors are the n_mu - 1 consecutive values at
+    ``at_phi`` + m (n_mu - 1) of ``phid`` (:func:`_deinterleave`): one stream per class that
+    both of its passes read, the second from L1. ``five`` is a constant of the compiled
+    function."""
 
     @njit(nogil=True, inline="always")
-    def class_pass(force, phidf, cols, q, k, j0, at, n_rows, r, part):
+    def class_pass(force, phid, n_q, q, at_phi, at, n_rows, r, part):
         b = BATCH
         zero = _splatb(0.0)
-        o0 = (q * CLASSES + k) * cols + j0
-        row = CLASSES * cols  # from mu q to q + 1, the same class
-        o1, o2, o3, o4 = o0 + row, o0 + 2 * row, o0 + 3 * row, o0 + 4 * row
         s0, s1, s2, s3, s4 = zero, zero, zero, zero, zero
+        o = at_phi + q - 1
         for m in range(n_rows):
             f = _loadb(force, at + m * b)
-            s0 = _fma(f, _splatb(_at(phidf, o0 + m)), s0)
-            s1 = _fma(f, _splatb(_at(phidf, o1 + m)), s1)
-            s2 = _fma(f, _splatb(_at(phidf, o2 + m)), s2)
-            s3 = _fma(f, _splatb(_at(phidf, o3 + m)), s3)
+            p = o + m * n_q
+            s0 = _fma(f, _splatb(_at(phid, p)), s0)
+            s1 = _fma(f, _splatb(_at(phid, p + 1)), s1)
+            s2 = _fma(f, _splatb(_at(phid, p + 2)), s2)
+            s3 = _fma(f, _splatb(_at(phid, p + 3)), s3)
             if five:
-                s4 = _fma(f, _splatb(_at(phidf, o4 + m)), s4)
+                s4 = _fma(f, _splatb(_at(phid, p + 4)), s4)
         _store(part, (q * CLASSES + r) * b, s0)
         _store(part, ((q + 1) * CLASSES + r) * b, s1)
         _store(part, ((q + 2) * CLASSES + r) * b, s2)
@@ -1488,18 +1487,26 @@ _class_pass4, _class_pass5 = _class_pass_of(False), _class_pass_of(True)
 
 @njit(nogil=True)
 def _deinterleave(phi, phid):
-    """phid[q, k, j] = phi[q, 8 j + k] for q >= 1: the factors of a class's slots in a row.
+    """phid[(k cols + j) (n_mu - 1) + q - 1] = phi[q, 8 j + k] for q >= 1 (cols =
+    ``phid.size`` // (8 (n_mu - 1))): per class, the factors of a road sample side by side.
 
     At step offset o, class r's slots i = r + 8 m sit on table columns o + r + 8 m, that
-    is on phid[q, (o + r) % 8, (o + r) // 8 + m]: one contiguous run per class.
+    is on class k = (o + r) % 8, sample j = (o + r) // 8 + m: one contiguous run of
+    n_rows (n_mu - 1) values per class. With each mu's factors in a run of their own
+    (phid[q, k, j]) the passes read five or four streams per class and took ~7 % longer.
     """
-    for q in range(1, phid.shape[0]):  # none where phid is empty (not needed)
-        for i in range(phi.shape[1]):
-            phid[q, i % CLASSES, i // CLASSES] = phi[q, i]
+    n_q = phi.shape[0] - 1
+    if n_q == 0 or phid.shape[0] == 0:
+        return
+    cols = phid.shape[0] // (CLASSES * n_q)
+    for i in range(phi.shape[1]):
+        at = ((i % CLASSES) * cols + i // CLASSES) * n_q - 1
+        for q in range(1, n_q + 1):
+            phid[at + q] = phi[q, i]
 
 
 @njit(nogil=True)
-def _batch_tangential(force, phi, phidf, cols, o, part, out):
+def _batch_tangential(force, phi, phid, cols, o, part, out):
     """out[q * B:(q + 1) * B] = per cell sum_i F_i phi[q, o + i] for q >= 1.
 
     The forces [slots x cells] against the factors [slots x mu]. With 32 vector registers
@@ -1520,14 +1527,15 @@ def _batch_tangential(force, phi, phidf, cols, o, part, out):
         n5, tail = rem // 5, rem % 5
         n4 = 1 if tail == 4 else 0
         tail -= 4 * n4
+        n_q = n_mu - 1
         for r in range(CLASSES):
-            k, j0 = (o + r) % CLASSES, (o + r) // CLASSES
+            at_phi = ((o + r) % CLASSES * cols + (o + r) // CLASSES) * n_q
             q = 1
             for _ in range(n5):
-                _class_pass5(force, phidf, cols, q, k, j0, r * step, n_rows, r, part)
+                _class_pass5(force, phid, n_q, q, at_phi, r * step, n_rows, r, part)
                 q += 5
             if n4:
-                _class_pass4(force, phidf, cols, q, k, j0, r * step, n_rows, r, part)
+                _class_pass4(force, phid, n_q, q, at_phi, r * step, n_rows, r, part)
         for q in range(1, n_mu - tail):
             _store(out, q * b, _tree(part, q))
         for q in range(n_mu - tail, n_mu):
@@ -1651,10 +1659,9 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
     sums = _aligned_zeros(n_mu * b)
     phi = np.empty((n_mu, chunk + n_pad - 1))
     locked = np.empty((n_mu, chunk + n_pad), dtype=np.int64)
-    # the factors of mu >= 1 per class (_deinterleave), read by the AVX2 passes only
-    phid = np.zeros((n_mu if not WIDE_VECTORS and n_mu > 1 else 0, CLASSES,
-                     -(-phi.shape[1] // CLASSES)))
-    phidf, cols = phid.reshape(-1), phid.shape[2]  # (a view, read flat by the passes)
+    # the factors of mu >= 1 per class and sample (_deinterleave), for the AVX2 passes only
+    cols = -(-phi.shape[1] // CLASSES)
+    phid = np.zeros(CLASSES * cols * (n_mu - 1) if not WIDE_VECTORS else 0)
     beta_v = _loadb(beta, 0)
     area_v = _loadb(area, 0)
     load_v = _loadb(load, 0)
@@ -1716,7 +1723,7 @@ def _roll_batch(z, h, h_slope, void, mu, dx, rolling, beta, area, load, half_slo
             _put(moment_t, n, n_steps, moment / load_v)
             _put(contact_t, n, n_steps, contact)
         _store(sums, 0, acc)
-        _batch_tangential(a, phi, phidf, cols, o, part, sums)
+        _batch_tangential(a, phi, phid, cols, o, part, sums)
         n_v = _splatb(float(n))
         all_on = n > warm_last  # every lane averages, none begins now
         # Nearly every step: every lane averages, no element of the window can lock and no
