@@ -1493,7 +1493,8 @@ def _deinterleave(phi, phid):
     At step offset o, class r's slots i = r + 8 m sit on table columns o + r + 8 m, that
     is on class k = (o + r) % 8, sample j = (o + r) // 8 + m: one contiguous run of
     n_rows (n_mu - 1) values per class. With each mu's factors in a run of their own
-    (phid[q, k, j]) the passes read five or four streams per class and took ~7 % longer.
+    (phid[q, k, j]) the passes read five or four streams per class, and a ten-mu batch on
+    the WS cone took 1.5-3 % longer.
     """
     n_q = phi.shape[0] - 1
     if n_q == 0 or phid.shape[0] == 0:
