@@ -337,3 +337,13 @@ def test_bundled_default_config_runs_in_under_a_minute(tmp_path):
     assert time.time() - t0 < 60
     assert_in(result.stdout, "open it with")
     assert_in(result.stderr, "300 cells")
+    # the README's account of the one warning line this run prints
+    assert_in(result.stderr, "8 cell(s) warned")
+    ds = xr.open_dataset(tmp_path / "grid.nc")
+    warned = (abs(ds.crr) > 1).any("mu_loc")
+    assert int(warned.sum()) == 8 and 1.0 < float(abs(ds.crr).max()) < 1.6
+    where = ds.crr.isel(mu_loc=0).where(warned)
+    assert set(where.dropna("profile", how="all").profile.values) <= {
+        "station_0", "station_1", "station_10"}
+    assert not warned.sel(K=[3e8, 1e9]).any() and not warned.sel(kinematics="rolling").any()
+    assert (ds.status.where(warned) == 0).sum() == 8 * ds.sizes["mu_loc"]
