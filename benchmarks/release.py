@@ -13,7 +13,8 @@ release starts a local dask cluster, the current one runs the grid in threads), 
 2 workers in the current tree with ``model.audit: false`` (the outputs the previous release
 computes: no energy audit) and on a local dask cluster (``in_process_seconds: 0``),
 against the previous release's 2-worker run; and kernel element-steps
-per second with one and with ten mu_loc on the WS preset (0.2 m). Results go to
+per second with one and with ten mu_loc on the WS preset (0.2 m), the variants timed in
+turns within each tree's process (ten/one: the median of the rounds' ratios). Results go to
 ``benchmarks/release.md`` with ``--write``, else they are printed only.
 """
 
@@ -51,7 +52,7 @@ execution: {scheduler: local, workers: WORKERS}
 """
 
 KERNEL = textwrap.dedent("""
-    import json, sys, time
+    import json, statistics, sys, time
     import numpy as np
     import rrm_fast
     try:
@@ -61,22 +62,29 @@ KERNEL = textwrap.dedent("""
     rng = np.random.default_rng(0)
     z = np.cumsum(rng.normal(size=4000)); z -= np.convolve(z, np.ones(101) / 101, "same")
     z *= 1e-4 / z.std()
-    out = {}
+    runs = {}  # name: (setup, run()'s keywords)
     for label, mu in (("one_mu", [1e-3]), ("ten_mu", list(np.linspace(0, 1e-2, 10)))):
         s = prepare(z, 5e-5, **dict(rrm_fast.WS_CONE.kwargs(), mu_loc=mu))
-        work = (z.size - 2 * s.window.half_slots - 2) * s.window.n_slots
-        variants = {label: {}}
+        runs[label] = (s, {})
         try:
             run(s, audit=False)
-            variants[label + "_no_audit"] = {"audit": False}
+            runs[label + "_no_audit"] = (s, {"audit": False})
         except TypeError:  # a release before the energy audit's switch
             pass
-        for name, kw in variants.items():
-            run(s, **kw)
-            times = []
-            for _ in range(21):
-                t0 = time.perf_counter(); run(s, **kw); times.append(time.perf_counter() - t0)
-            out[name] = work / sorted(times)[10]
+    for s, kw in runs.values():
+        run(s, **kw)
+    # the variants in turns, round by round: a slow spell of the VM then slows them alike
+    times = {name: [] for name in runs}
+    ratios = []
+    for _ in range(21):
+        for name, (s, kw) in runs.items():
+            t0 = time.perf_counter(); run(s, **kw); times[name].append(time.perf_counter() - t0)
+        ratios.append(times["ten_mu"][-1] / times["one_mu"][-1])
+    out = {}
+    for name, (s, kw) in runs.items():
+        work = (z.size - 2 * s.window.half_slots - 2) * s.window.n_slots
+        out[name] = work / statistics.median(times[name])
+    out["ten_over_one"] = statistics.median(ratios)
     print(json.dumps(out))
 """)
 
@@ -200,8 +208,7 @@ def main(argv=None) -> int:
         f"{eps['previous']['one_mu']:.3g} | {eps['current']['one_mu_no_audit']:.3g} | "
         f"{eps['current']['one_mu_no_audit'] / eps['previous']['one_mu']:.2f} |",
         f"| one-cell kernel, ten mu / one mu [time] | "
-        f"{eps['previous']['one_mu'] / eps['previous']['ten_mu']:.2f} | "
-        f"{eps['current']['one_mu'] / eps['current']['ten_mu']:.2f} | |",
+        f"{eps['previous']['ten_over_one']:.2f} | {eps['current']['ten_over_one']:.2f} | |",
     ]
     text = "\n".join(lines)
     print(text)
