@@ -22,7 +22,6 @@ import importlib
 import re
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -36,16 +35,15 @@ NAME = "rrm_ab"  # the other commit's package, as imported here
 
 def import_commit(commit: str, where: Path):
     """The package of ``commit`` as module ``rrm_ab`` (its files under ``where``)."""
-    tree = where / "tree"
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree), commit],
-                   check=True, capture_output=True)
+    from benchmarks.release import checkout, remove
+
+    tree = checkout(commit, where / "tree")
     try:
         package = where / "lib" / NAME
         shutil.copytree(tree / "rrm_fast", package,
                         ignore=shutil.ignore_patterns("__pycache__"))
     finally:
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
-                       capture_output=True)
+        remove(tree)
     imports = re.compile(r"^(\s*)(from|import) rrm_fast\b", re.MULTILINE)
     for path in package.rglob("*.py"):
         text = path.read_text(encoding="utf-8")

@@ -90,9 +90,16 @@ KERNEL = textwrap.dedent("""
 
 
 def checkout(commit: str, where: Path) -> Path:
+    """``commit`` checked out at ``where`` (a detached git worktree; see :func:`remove`)."""
     subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(where), commit],
                    check=True, capture_output=True)
     return where
+
+
+def remove(tree: Path) -> None:
+    """Undo :func:`checkout`."""
+    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+                   capture_output=True)
 
 
 def sweep_seconds(tree: Path, config: Path, workers: int | None = None) -> float:
@@ -174,8 +181,7 @@ def main(argv=None) -> int:
                       flush=True)
     finally:
         for tree in {old, new} - {ROOT}:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
-                           capture_output=True)
+            remove(tree)
     med = {n: {k: statistics.median(v) for k, v in r.items()} for n, r in results.items()}
     eps = {n: {k: statistics.median(r[k] for r in rs) for k in rs[0]}
            for n, rs in rates.items()}
