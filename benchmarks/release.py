@@ -16,6 +16,8 @@ against the previous release's 2-worker run; and kernel element-steps
 per second with one and with ten mu_loc on the WS preset (0.2 m), the variants timed in
 turns within each tree's process (ten/one: the median of the rounds' ratios). Results go to
 ``benchmarks/release.md`` with ``--write``, else they are printed only.
+``--two-workers PAIRS`` measures this tree alone: what a second worker gives the large grid
+and what a second core gives the batched kernel on its own.
 """
 
 from __future__ import annotations
@@ -121,6 +123,55 @@ def kernel_rates(tree: Path) -> dict:
     return json.loads(run.stdout.strip().splitlines()[-1])
 
 
+def two_workers(n_pairs: int, rounds: int = 6) -> str:
+    """This tree alone: what a second worker gives the sweep, and what a second core gives
+    the kernel. ``n_pairs`` alternating runs of the 24,000-value grid on 1 and 2 workers,
+    then ``rounds`` of the batched kernel (eight WS cells, 1 m, ten mu, four batches) in one
+    thread against two threads with twice the work, in this process."""
+    import threading
+
+    from benchmarks.run import TEN_MU, batch_cells
+    from rrm_fast.model import batch_steps
+
+    scratch = Path(tempfile.mkdtemp(prefix="rrm_release_"))
+    configs = {}
+    for w in (1, 2):
+        configs[w] = scratch / f"large_{w}.yaml"
+        configs[w].write_text(LARGE_GRID.replace("WORKERS", str(w)))
+    sweep_seconds(ROOT, configs[2])  # compiles (or loads) the kernels, untimed
+    pairs = []
+    for i in range(n_pairs):
+        t = {w: sweep_seconds(ROOT, configs[w]) for w in ((1, 2) if i % 2 == 0 else (2, 1))}
+        pairs.append(t[1] / t[2])
+        print(f"pair {i + 1}: 1 worker {t[1]:.1f} s, 2 workers {t[2]:.1f} s", flush=True)
+    cells = [batch_cells("ws_cone", 1.0, TEN_MU) for _ in range(2)]
+    batch_steps(cells[0], series=False)
+
+    def work(c):
+        for _ in range(4):
+            batch_steps(c, series=False)
+
+    threads = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        work(cells[0])
+        one = time.perf_counter() - t0
+        both = [threading.Thread(target=work, args=(c,)) for c in cells]
+        t0 = time.perf_counter()
+        for t in both:
+            t.start()
+        for t in both:
+            t.join()
+        threads.append(2 * one / (time.perf_counter() - t0))
+
+    def spread(x):
+        return f"median {statistics.median(x):.2f}x, {min(x):.2f}-{max(x):.2f}x"
+
+    return (f"Two workers against one on the 24,000-value grid, {n_pairs} alternating pairs: "
+            f"{spread(pairs)}. The batched kernel on two threads against one (twice the "
+            f"work), {rounds} rounds: {spread(threads)}. This tree, {time.strftime('%Y-%m-%d')}.")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m benchmarks.release", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -130,7 +181,13 @@ def main(argv=None) -> int:
                         help="measure this commit as the current tree (checked out like the "
                              "previous one; default: the working tree as it is)")
     parser.add_argument("--write", action="store_true", help="write benchmarks/release.md")
+    parser.add_argument("--two-workers", type=int, metavar="PAIRS", default=0,
+                        help="instead: this tree alone, PAIRS alternating 1/2-worker runs of "
+                             "the large grid and the kernel's two-thread scaling")
     args = parser.parse_args(argv)
+    if args.two_workers:
+        print(two_workers(args.two_workers))
+        return 0
     scratch = Path(tempfile.mkdtemp(prefix="rrm_release_"))
     old = checkout(args.commit, scratch / "old")
     new = checkout(args.current, scratch / "new") if args.current else ROOT
